@@ -1,0 +1,271 @@
+"""Reading and validating TOML input (scenarios and model files).
+
+Every value read from a file goes through a :class:`Table`, which knows the file it came from and
+the key path that leads to it, so an error can say exactly where the bad value is and what was
+expected.  A table remembers which keys were read; :meth:`Table.finish` refuses the keys nobody
+asked for (a typo such as ``speed_kph`` must not be silently ignored).
+
+Example
+-------
+>>> t = Table({"spans_m": [32.0, 32.0]}, source="bridge.toml", path="bridge.beam")
+>>> t.floats("spans_m", positive=True)
+[32.0, 32.0]
+>>> t.finish()
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = ["InputError", "Table", "load_toml", "REQUIRED"]
+
+
+class InputError(ValueError):
+    """Invalid user input: names the file, the key and what was expected."""
+
+    def __init__(self, source: str, path: str, message: str):
+        self.source = source
+        self.path = path
+        where = f"{source}: " if source else ""
+        key = f"[{path}] " if path else ""
+        super().__init__(f"{where}{key}{message}")
+
+
+class _Required:
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Any = _Required()
+
+
+def load_toml(path: str | Path) -> dict:
+    """Read a TOML file; a syntax error becomes an :class:`InputError` naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(str(path), "", "file not found")
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(str(path), "", f"not valid TOML: {exc}") from None
+
+
+def _type_name(value: Any) -> str:
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, int | float):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, list):
+        return "array"
+    if isinstance(value, dict):
+        return "table"
+    return type(value).__name__
+
+
+class Table:
+    """A TOML table with its origin, read through typed getters.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed table.
+    source : str
+        File name (or a label such as ``"<dict>"``) used in error messages.
+    path : str
+        Dotted key path of this table inside the file, e.g. ``"bridge.beam"``.
+    """
+
+    def __init__(self, data: dict | None, source: str = "<input>", path: str = ""):
+        if data is not None and not isinstance(data, dict):
+            raise InputError(source, path, f"expected a table, got {_type_name(data)}")
+        self.data = dict(data or {})
+        self.source = source
+        self.path = path
+        self._used: set[str] = set()
+
+    # -- plumbing ----------------------------------------------------------------------------
+    def error(self, key: str | None, message: str) -> InputError:
+        """An :class:`InputError` located at ``key`` of this table."""
+        if key is None:
+            return InputError(self.source, self.path, message)
+        return InputError(self.source, self.path, f'key "{key}": {message}')
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.data
+
+    def keys(self) -> Iterable[str]:
+        return self.data.keys()
+
+    def _raw(self, key: str, default: Any) -> Any:
+        self._used.add(key)
+        if key not in self.data:
+            if default is REQUIRED:
+                raise self.error(key, "is required but missing")
+            return default
+        return self.data[key]
+
+    def finish(self) -> None:
+        """Raise if the table holds keys that no getter asked for."""
+        unknown = sorted(set(self.data) - self._used)
+        if unknown:
+            known = ", ".join(sorted(self._used)) or "none"
+            raise self.error(
+                unknown[0], f"unknown key (keys read here: {known})"
+            )
+
+    # -- scalars -----------------------------------------------------------------------------
+    def float(
+        self,
+        key: str,
+        default: Any = REQUIRED,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        minimum: float | None = None,
+        maximum: float | None = None,
+    ) -> float:
+        value = self._raw(key, default)
+        if value is None or (value is default and default is not REQUIRED):
+            return value
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(key, f"expected a number, got {_type_name(value)} {value!r}")
+        value = float(value)
+        self._check_range(key, value, positive, nonnegative, minimum, maximum)
+        return value
+
+    def int(
+        self,
+        key: str,
+        default: Any = REQUIRED,
+        *,
+        positive: bool = False,
+        minimum: int | None = None,
+        maximum: int | None = None,
+    ) -> int:
+        value = self._raw(key, default)
+        if value is None or (value is default and default is not REQUIRED):
+            return value
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"expected an integer, got {_type_name(value)} {value!r}")
+        self._check_range(key, value, positive, False, minimum, maximum)
+        return int(value)
+
+    def bool(self, key: str, default: Any = REQUIRED) -> bool:
+        value = self._raw(key, default)
+        if value is default and default is not REQUIRED:
+            return value
+        if not isinstance(value, bool):
+            raise self.error(key, f"expected true or false, got {value!r}")
+        return value
+
+    def str(self, key: str, default: Any = REQUIRED, *, choices: Sequence[str] | None = None) -> str:
+        value = self._raw(key, default)
+        if value is None or (value is default and default is not REQUIRED):
+            return value
+        if not isinstance(value, str):
+            raise self.error(key, f"expected a string, got {_type_name(value)} {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(key, f"{value!r} is not one of {', '.join(map(repr, choices))}")
+        return value
+
+    def path_(self, key: str, default: Any = REQUIRED) -> Path:
+        """A file path, relative to the directory of the file this table came from."""
+        value = self.str(key, default)
+        if value is None or (value is default and default is not REQUIRED):
+            return value
+        p = Path(value)
+        if not p.is_absolute() and self.source and Path(self.source).exists():
+            p = Path(self.source).resolve().parent / p
+        return p
+
+    # -- arrays ------------------------------------------------------------------------------
+    def floats(
+        self,
+        key: str,
+        default: Any = REQUIRED,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        length: int | None = None,
+        nonempty: bool = True,
+    ) -> list[float]:
+        value = self._raw(key, default)
+        if value is None or (value is default and default is not REQUIRED):
+            return value
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            value = [value]
+        if not isinstance(value, list):
+            raise self.error(key, f"expected an array of numbers, got {_type_name(value)}")
+        out = []
+        for i, v in enumerate(value):
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise self.error(key, f"item {i}: expected a number, got {_type_name(v)} {v!r}")
+            self._check_range(f"{key}[{i}]", float(v), positive, nonnegative, None, None)
+            out.append(float(v))
+        if nonempty and not out:
+            raise self.error(key, "expected at least one value")
+        if length is not None and len(out) != length:
+            raise self.error(key, f"expected {length} values, got {len(out)}")
+        return out
+
+    def strs(self, key: str, default: Any = REQUIRED) -> list[str]:
+        value = self._raw(key, default)
+        if value is default and default is not REQUIRED:
+            return value
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.error(key, "expected an array of strings")
+        return list(value)
+
+    # -- nested tables -----------------------------------------------------------------------
+    def table(self, key: str, default: Any = REQUIRED) -> Table:
+        """Sub-table ``key``; with a default of ``{}`` a missing table reads as empty."""
+        value = self._raw(key, default)
+        if value is None:
+            return None
+        child = f"{self.path}.{key}" if self.path else key
+        if not isinstance(value, dict):
+            raise self.error(key, f"expected a table, got {_type_name(value)}")
+        return Table(value, self.source, child)
+
+    def tables(self, key: str, default: Any = REQUIRED) -> list[Table]:
+        """Array of tables ``[[key]]``; items are labelled ``key #1``, ``key #2``..."""
+        value = self._raw(key, default)
+        if value is None:
+            return []
+        if isinstance(value, dict):
+            value = [value]
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(key, "expected an array of tables")
+        base = f"{self.path}.{key}" if self.path else key
+        return [Table(v, self.source, f"{base} #{i + 1}") for i, v in enumerate(value)]
+
+    def any(self, key: str, default: Any = REQUIRED) -> Any:
+        """The raw value (for values whose type depends on their content)."""
+        return self._raw(key, default)
+
+    # -- helpers -----------------------------------------------------------------------------
+    def _check_range(self, key, value, positive, nonnegative, minimum, maximum):
+        if not math.isfinite(value):
+            raise self.error(key, f"expected a finite number, got {value!r}")
+        if positive and not value > 0:
+            raise self.error(key, f"must be positive, got {value!r}")
+        if nonnegative and value < 0:
+            raise self.error(key, f"must be zero or positive, got {value!r}")
+        if minimum is not None and value < minimum:
+            raise self.error(key, f"must be >= {minimum}, got {value!r}")
+        if maximum is not None and value > maximum:
+            raise self.error(key, f"must be <= {maximum}, got {value!r}")
