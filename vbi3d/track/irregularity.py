@@ -1,0 +1,521 @@
+"""Track irregularities as functions of the track position x.
+
+An :class:`Irregularity` holds four component profiles (elevation v, alignment a, cross level c,
+gauge g) and a taper.  Evaluated at any array of positions x [m] it gives the components and the
+rail values
+
+    z_L = v + c/2,   z_R = v - c/2,   y_L = a + g/2,   y_R = a - g/2      [m]
+
+(left = +y for a train running towards +x), with their slopes d/dx [-].  A wheel at x(t) running
+at speed V sees the rail velocity V dr/dx.
+
+Profiles are sums of cosines r(x) = sum_k a_k cos(Omega_k x + phi_k), so slopes are analytic.
+Two evaluation paths (same interface):
+
+* exact: :meth:`Irregularity.at` / :meth:`Irregularity.rails` sum the cosines (vectorised,
+  chunked).  Use it to pre-evaluate every wheel at every step before the time loop
+  (x = x0 + V t is known in advance).
+* tabulated: :meth:`Irregularity.sampled` returns an :class:`Irregularity` whose profiles are
+  tables on a fine uniform grid, interpolated by cubic Hermite polynomials built from the analytic
+  slopes (error ~ (Omega h)^4/384 in value).  Random profiles are tabulated over one full period
+  by FFT, so the table is exact at its nodes and valid for every x.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Protocol
+
+import numpy as np
+
+from vbi3d.track.psd import COMPONENTS, Spectrum, get_spectrum
+
+__all__ = [
+    "RAILS",
+    "CosineSum",
+    "HermiteTable",
+    "Irregularity",
+    "RailGeometry",
+    "Taper",
+    "Zero",
+]
+
+RAILS = ("z_left", "z_right", "y_left", "y_right")
+"""Order of the rail values returned by :meth:`Irregularity.rails`."""
+
+_CHUNK = 2_000_000  # max size of one (points x terms) block in the cosine sums
+
+
+# -- component profiles ----------------------------------------------------------------------
+class Profile(Protocol):
+    """One scalar profile r(x) [m]."""
+
+    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Value r(x) [m] and slope dr/dx [-] at the positions x [m]."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class Zero:
+    """A profile that is zero everywhere."""
+
+    def __call__(self, x):
+        z = np.zeros(np.shape(x))
+        return z, z.copy()
+
+    @property
+    def max_wavenumber(self) -> float:
+        return 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class CosineSum:
+    """r(x) = sum_k a_k cos(Omega_k x + phi_k), slope -sum_k a_k Omega_k sin(Omega_k x + phi_k).
+
+    Attributes
+    ----------
+    amplitude : ndarray
+        a_k [m].
+    wavenumber : ndarray
+        Omega_k [rad/m] (wavelength 2 pi / Omega_k).
+    phase : ndarray
+        phi_k [rad].
+    d_omega : float or None
+        For a spectral profile, the spacing of the frequency grid Omega_k = (m + k + 1/2) dOmega
+        (m integer); it makes the profile periodic with period 4 pi/dOmega and enables the FFT
+        table of :meth:`Irregularity.sampled`.  ``None`` for other sums.
+    """
+
+    amplitude: np.ndarray
+    wavenumber: np.ndarray
+    phase: np.ndarray
+    d_omega: float | None = None
+
+    def __post_init__(self):
+        a, w, p = (np.asarray(v, dtype=float).ravel() for v in
+                   (self.amplitude, self.wavenumber, self.phase))
+        if not (a.shape == w.shape == p.shape):
+            raise ValueError(
+                f"amplitude, wavenumber and phase differ in length: {a.size}, {w.size}, {p.size}"
+            )
+        object.__setattr__(self, "amplitude", a)
+        object.__setattr__(self, "wavenumber", w)
+        object.__setattr__(self, "phase", p)
+
+    @property
+    def max_wavenumber(self) -> float:
+        return float(self.wavenumber.max()) if self.wavenumber.size else 0.0
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        if self.d_omega is not None and self.amplitude.size > 64:
+            return self._horner(x)
+        flat = x.ravel()
+        val = np.zeros(flat.size)
+        slope = np.zeros(flat.size)
+        n = max(self.amplitude.size, 1)
+        step = max(1, _CHUNK // n)
+        a, w, p = self.amplitude, self.wavenumber, self.phase
+        aw = a * w
+        for i in range(0, flat.size, step):
+            arg = np.multiply.outer(flat[i:i + step], w)
+            arg += p
+            val[i:i + step] = np.cos(arg) @ a
+            slope[i:i + step] = -(np.sin(arg) @ aw)
+        return val.reshape(x.shape), slope.reshape(x.shape)
+
+    def _horner(self, x):
+        """Uniform grid Omega_k = Omega_0 + k dOmega: the sum is a polynomial in
+        z = exp(i dOmega x), evaluated by Horner's rule (N complex multiply-adds per point
+        instead of N cosines and N sines)."""
+        flat = x.ravel()
+        b = self.amplitude * np.exp(1j * self.phase)
+        bd = 1j * self.wavenumber * b
+        o0 = self.wavenumber[0]
+        val = np.empty(flat.size)
+        slope = np.empty(flat.size)
+        step = 1 << 15
+        for i in range(0, flat.size, step):
+            xs = flat[i:i + step]
+            z = np.exp(1j * self.d_omega * xs)
+            acc = np.full(xs.size, b[-1])
+            dacc = np.full(xs.size, bd[-1])
+            for k in range(b.size - 2, -1, -1):
+                acc *= z
+                acc += b[k]
+                dacc *= z
+                dacc += bd[k]
+            e0 = np.exp(1j * o0 * xs)
+            val[i:i + step] = (acc * e0).real
+            slope[i:i + step] = (dacc * e0).real
+        return val.reshape(x.shape), slope.reshape(x.shape)
+
+
+@dataclass(frozen=True, eq=False)
+class HermiteTable:
+    """A profile tabulated on x_j = x0 + j h with values and slopes; cubic Hermite in between.
+
+    Attributes
+    ----------
+    x0, h : float
+        First node and step [m].
+    values, slopes : ndarray
+        r and dr/dx at the nodes.
+    period : bool
+        If true the table holds one period (node M is node 0 again) and is valid for every x.
+    outside : Profile or None
+        Exact profile used where a non-periodic table does not reach.
+    """
+
+    x0: float
+    h: float
+    values: np.ndarray
+    slopes: np.ndarray
+    period: bool = False
+    outside: Profile | None = None
+
+    @property
+    def max_wavenumber(self) -> float:
+        return math.pi / self.h  # what the grid can represent; used only to pick plot steps
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        m = self.values.size
+        s = (x - self.x0) / self.h
+        if self.period:
+            j = np.floor(s)
+            t = s - j
+            j = j.astype(np.int64) % m
+            j1 = (j + 1) % m
+            inside = None
+        else:
+            inside = (s >= 0.0) & (s <= m - 1)
+            sc = np.clip(s, 0.0, m - 1)
+            j = np.minimum(np.floor(sc).astype(np.int64), m - 2)
+            t = sc - j
+            j1 = j + 1
+        y0, y1 = self.values[j], self.values[j1]
+        m0, m1 = self.slopes[j] * self.h, self.slopes[j1] * self.h
+        t2 = t * t
+        t3 = t2 * t
+        val = (2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + t) * m0 \
+            + (-2 * t3 + 3 * t2) * y1 + (t3 - t2) * m1
+        dval = ((6 * t2 - 6 * t) * (y0 - y1) + (3 * t2 - 4 * t + 1) * m0
+                + (3 * t2 - 2 * t) * m1) / self.h
+        if inside is not None and not inside.all():
+            if self.outside is None:
+                raise ValueError(
+                    f"x outside the tabulated range [{self.x0}, {self.x0 + (m - 1) * self.h}] m"
+                )
+            out = ~inside
+            val[out], dval[out] = self.outside(x[out])
+        return val, dval
+
+
+# -- taper -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Taper:
+    """Smooth weight w(x) in [0, 1] applied to every component.
+
+    w = 0 before ``x_start``; it rises over ``run_in`` with the quintic smoothstep
+    w = s^3 (10 - 15 s + 6 s^2), s = (x - x_start)/run_in (continuous value, slope and
+    curvature); w = 1 afterwards.  With ``run_out > 0`` it falls likewise over the last
+    ``run_out`` before ``x_end`` and is 0 beyond; with ``run_out = 0`` the profile continues past
+    ``x_end``.
+    """
+
+    x_start: float
+    x_end: float
+    run_in: float = 0.0
+    run_out: float = 0.0
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        f_in, df_in = _ramp(x, self.x_start, self.run_in, 1.0)
+        f_out, df_out = _ramp(x, self.x_end, self.run_out, -1.0)
+        return f_in * f_out, df_in * f_out + f_in * df_out
+
+
+def _ramp(x, edge, length, sign):
+    """One taper edge: quintic smoothstep from 0 at ``edge`` to 1 at ``edge + sign*length``."""
+    if length <= 0.0:
+        if sign > 0:
+            return np.where(x >= edge, 1.0, 0.0), np.zeros(x.shape)
+        return np.ones(x.shape), np.zeros(x.shape)
+    s = np.clip(sign * (x - edge) / length, 0.0, 1.0)
+    f = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    df = 30.0 * s * s * (1.0 - s) ** 2 * sign / length
+    return f, df
+
+
+# -- results ---------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class RailGeometry:
+    """Components and rail values at some positions (all arrays of the shape of x) [m or -].
+
+    :meth:`Irregularity.at` returns two of these: the values [m] and the slopes d/dx [-].
+    """
+
+    elevation: np.ndarray
+    alignment: np.ndarray
+    cross_level: np.ndarray
+    gauge: np.ndarray
+
+    @property
+    def z_left(self) -> np.ndarray:
+        return self.elevation + 0.5 * self.cross_level
+
+    @property
+    def z_right(self) -> np.ndarray:
+        return self.elevation - 0.5 * self.cross_level
+
+    @property
+    def y_left(self) -> np.ndarray:
+        return self.alignment + 0.5 * self.gauge
+
+    @property
+    def y_right(self) -> np.ndarray:
+        return self.alignment - 0.5 * self.gauge
+
+    def rails(self) -> np.ndarray:
+        """Array of shape (4, *x.shape): z_left, z_right, y_left, y_right (see :data:`RAILS`)."""
+        return np.stack([self.z_left, self.z_right, self.y_left, self.y_right])
+
+
+# -- the irregularity ------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Irregularity:
+    """Irregular track: four component profiles and a taper, evaluated at any x [m].
+
+    Build one with :meth:`none`, :meth:`from_psd`, :meth:`fra_semi_periodic` or
+    :func:`vbi3d.track.irregularity_from_table`.
+
+    Attributes
+    ----------
+    elevation, alignment, cross_level, gauge : Profile
+        Untapered component profiles: callables x -> (r, dr/dx).  Cross level is the elevation
+        difference z_L - z_R [m]; gauge the deviation y_L - y_R from the nominal gauge [m].
+    taper : Taper
+        Extent (x_start, x_end) [m] and run-in/run-out lengths [m].
+    label : str
+        What it is, for plots and logs.
+
+    Examples
+    --------
+    >>> irr = Irregularity.from_psd("fra-psd", fra_class=6, x_start=-100.0, x_end=200.0, seed=1)
+    >>> values, slopes = irr.at(np.linspace(0.0, 100.0, 5))
+    >>> values.z_left.shape
+    (5,)
+    """
+
+    elevation: Profile = field(default_factory=Zero)
+    alignment: Profile = field(default_factory=Zero)
+    cross_level: Profile = field(default_factory=Zero)
+    gauge: Profile = field(default_factory=Zero)
+    taper: Taper = field(default_factory=lambda: Taper(-math.inf, math.inf))
+    label: str = "no irregularity"
+
+    # -- evaluation --------------------------------------------------------------------------
+    def at(self, x) -> tuple[RailGeometry, RailGeometry]:
+        """Values [m] and slopes d/dx [-] at the positions ``x`` [m] (any shape)."""
+        x = np.asarray(x, dtype=float)
+        w, dw = self.taper(x)
+        vals, slopes = [], []
+        for name in COMPONENTS:
+            r, dr = getattr(self, name)(x)
+            vals.append(w * r)
+            slopes.append(dw * r + w * dr)
+        return RailGeometry(*vals), RailGeometry(*slopes)
+
+    def rails(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Rail values and slopes, each of shape (4, *x.shape), in the order of :data:`RAILS`.
+
+        The fast path for the engine: pass all wheel positions of all steps at once, e.g.
+        ``x = x0[None, :] + v * t[:, None]``, before the time loop.
+        """
+        values, slopes = self.at(x)
+        return values.rails(), slopes.rails()
+
+    @property
+    def is_zero(self) -> bool:
+        return all(isinstance(getattr(self, n), Zero) for n in COMPONENTS)
+
+    @property
+    def min_wavelength(self) -> float:
+        """Shortest wavelength present [m] (inf for no irregularity)."""
+        k = max(getattr(getattr(self, n), "max_wavenumber", 0.0) for n in COMPONENTS)
+        return 2.0 * math.pi / k if k > 0 else math.inf
+
+    # -- tabulation --------------------------------------------------------------------------
+    def sampled(self, dx: float | None = None, *, max_points: int = 4_000_000) -> Irregularity:
+        """The same irregularity with each profile tabulated for cubic Hermite interpolation.
+
+        Parameters
+        ----------
+        dx : float, optional
+            Table step [m]; default the shortest wavelength / 20 (value error below ~1e-4 of the
+            amplitude of the shortest wave, slope error below ~1e-3).
+        max_points : int
+            Refuse tables longer than this (per profile).
+
+        Spectral profiles (:class:`CosineSum` with ``d_omega``) are tabulated over their period
+        by FFT and are valid for every x.  Others are tabulated over [x_start, x_end] and fall
+        back to exact evaluation outside.
+        """
+        if dx is None:
+            dx = self.min_wavelength / 20.0
+        if not dx > 0:
+            raise ValueError(f"dx must be positive, got {dx!r}")
+        profiles = {}
+        for name in COMPONENTS:
+            p = getattr(self, name)
+            if isinstance(p, CosineSum):
+                p = _tabulate(p, dx, self.taper, max_points)
+            profiles[name] = p
+        return replace(self, **profiles)
+
+    # -- constructors ------------------------------------------------------------------------
+    @classmethod
+    def none(cls) -> Irregularity:
+        """A perfect track: all components zero."""
+        return cls()
+
+    @classmethod
+    def from_psd(
+        cls,
+        spectrum: str | Spectrum,
+        *,
+        x_start: float,
+        x_end: float,
+        seed: int = 0,
+        fra_class: int | None = None,
+        wavelengths: tuple[float, float] | None = None,
+        n_frequencies: int | None = None,
+        run_in: float = 20.0,
+        run_out: float = 0.0,
+        components: tuple[str, ...] = COMPONENTS,
+        scale: float = 1.0,
+    ) -> Irregularity:
+        """Random profiles from one-sided PSDs by spectral representation.
+
+        r(x) = sum_k sqrt(2 G(Omega_k) dOmega) cos(Omega_k x + phi_k), phi_k ~ U[0, 2 pi),
+        independent phase sets per component, drawn from ``numpy.random.default_rng([seed, i])``
+        (i = component index), so a seed gives the same profile on every machine.
+
+        Parameters
+        ----------
+        spectrum : str or Spectrum
+            Registered name (``"fra-psd"``, ``"german-low"``, ``"german-high"``,
+            ``"chinese-ballastless"``) or a spectrum object.
+        x_start, x_end : float
+            Extent of the irregular track, approach and exit included [m].
+        seed : int
+            Seed of the random phases.
+        fra_class : int, optional
+            FRA class 1-6 (``"fra-psd"`` only).
+        wavelengths : (float, float), optional
+            Band (lambda_min, lambda_max) [m]; default the spectrum's ``band_m``.
+        n_frequencies : int, optional
+            Number of cosines N; default max(2048, the next power of two that makes the repeat
+            length 2 pi/dOmega at least x_end - x_start).
+        run_in, run_out : float
+            Taper lengths after x_start and before x_end [m] (see :class:`Taper`).
+        components : tuple of str
+            Components to generate; the others are zero.
+        scale : float
+            Factor on every amplitude.
+        """
+        if isinstance(spectrum, str):
+            params = {} if fra_class is None else {"fra_class": fra_class}
+            spectrum = get_spectrum(spectrum, **params)
+        lam_min, lam_max = wavelengths or spectrum.band_m
+        if not 0 < lam_min < lam_max:
+            raise ValueError(f"need 0 < lambda_min < lambda_max, got {lam_min}, {lam_max} m")
+        _check_extent(x_start, x_end)
+        _check_components(components)
+        o_lo, o_hi = 2.0 * math.pi / lam_max, 2.0 * math.pi / lam_min
+        if n_frequencies is None:
+            need = (o_hi - o_lo) * (x_end - x_start) / (2.0 * math.pi)
+            n_frequencies = max(2048, 1 << max(0, math.ceil(math.log2(max(need, 1.0)))))
+        omega, d_omega = _frequency_grid(o_lo, o_hi, int(n_frequencies))
+        profiles = {}
+        for i, name in enumerate(COMPONENTS):
+            rng = np.random.default_rng([int(seed), i])
+            phase = rng.uniform(0.0, 2.0 * math.pi, omega.size)
+            if name in components:
+                amp = scale * np.sqrt(2.0 * spectrum.psd(name, omega) * d_omega)
+                profiles[name] = CosineSum(amp, omega, phase, d_omega)
+        return cls(
+            **profiles,
+            taper=Taper(float(x_start), float(x_end), float(run_in), float(run_out)),
+            label=f"{spectrum.label}, {lam_min:g}-{lam_max:g} m, seed {seed}",
+        )
+
+    @classmethod
+    def fra_semi_periodic(cls, fra_class: int = 6, **kwargs) -> Irregularity:
+        """FRA semi-periodic profiles (seed 004); see :func:`vbi3d.track.semi_periodic.build`."""
+        from vbi3d.track.semi_periodic import build
+
+        return build(fra_class, **kwargs)
+
+
+# -- helpers ---------------------------------------------------------------------------------
+def _check_extent(x_start, x_end):
+    if not (math.isfinite(x_start) and math.isfinite(x_end) and x_end > x_start):
+        raise ValueError(f"need finite x_start < x_end, got {x_start}, {x_end} m")
+
+
+def _check_components(components):
+    bad = [c for c in components if c not in COMPONENTS]
+    if bad:
+        raise ValueError(f"unknown component {bad[0]!r} (known: {', '.join(COMPONENTS)})")
+
+
+def _frequency_grid(o_lo: float, o_hi: float, n: int) -> tuple[np.ndarray, float]:
+    """Bin centres Omega_k = o_lo + (k + 1/2) dOmega with 2 o_lo/dOmega an integer.
+
+    dOmega is adjusted from (o_hi - o_lo)/n so that m = o_lo/dOmega is a multiple of 1/2:
+    then every 2 Omega_k/dOmega is an integer and the sum has period 4 pi/dOmega.  The lower
+    band edge is kept exactly, the upper one moves by at most dOmega/2, and the number of
+    frequencies changes by a factor within 1 +- 1/(4m) (m ~ 13 for the FRA default).
+    """
+    if n < 1:
+        raise ValueError(f"n_frequencies must be positive, got {n}")
+    d0 = (o_hi - o_lo) / n
+    m = max(1, round(2.0 * o_lo / d0)) / 2.0
+    d_omega = o_lo / m
+    n = max(1, round((o_hi - o_lo) / d_omega))
+    return o_lo + (np.arange(n) + 0.5) * d_omega, d_omega
+
+
+def _tabulate(p: CosineSum, dx: float, taper: Taper, max_points: int) -> HermiteTable:
+    if p.d_omega is not None:
+        period = 4.0 * math.pi / p.d_omega
+        q = np.rint(2.0 * p.wavenumber / p.d_omega).astype(np.int64)  # odd FFT bins
+        m = 1 << math.ceil(math.log2(max(period / dx, 2 * (q.max() + 1))))
+        if m > max_points:
+            raise ValueError(
+                f"the table would need {m} points (period {period:.0f} m at dx = {dx:g} m); "
+                "raise dx or max_points, or evaluate exactly with at()"
+            )
+        h = period / m
+        x0 = taper.x_start if math.isfinite(taper.x_start) else 0.0
+        b = np.zeros(m, dtype=complex)
+        b[q] = p.amplitude * np.exp(1j * (p.phase + p.wavenumber * x0))
+        values = np.fft.ifft(b).real * m
+        b[q] *= 1j * p.wavenumber
+        slopes = np.fft.ifft(b).real * m
+        return HermiteTable(x0, h, values, slopes, period=True)
+    lo, hi = taper.x_start, taper.x_end
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError("a non-periodic profile needs a finite extent to be tabulated")
+    m = math.ceil((hi - lo) / dx) + 1
+    if m > max_points:
+        raise ValueError(
+            f"the table would need {m} points over [{lo:g}, {hi:g}] m at dx = {dx:g} m; "
+            "raise dx or max_points, or evaluate exactly with at()"
+        )
+    h = (hi - lo) / (m - 1)
+    values, slopes = p(lo + h * np.arange(m))
+    return HermiteTable(lo, h, values, slopes, period=False, outside=p)
