@@ -30,6 +30,7 @@ MODE_NAME = re.compile(r"^(?:mode|eigenmode|eigen_mode|phi)[ _\-]?(\d+)(?:[ _\-]
 
 _FREQ_KEYS = ("frequencies_hz", "frequencies", "frequency_hz", "freq_hz")
 _MASS_KEYS = ("modal_masses_kg", "modal_masses", "modal_mass_kg", "generalized_masses")
+_DEFAULT_FORMAT = {".msh": "gmsh"}  # meshio would also consider ANSYS for .msh
 _ID_KEYS = ("node_id", "node_ids", "nastran:ref", "node_number")
 
 
@@ -53,6 +54,8 @@ def read_meshio(path: Path, file_format: str | None = None) -> ModeSet:
     """Read a mesh file with mode shapes as point data; see the module docstring."""
     meshio = _meshio()
     src = str(path)
+    if file_format is None:
+        file_format = _DEFAULT_FORMAT.get(Path(path).suffix.lower())
     try:
         mesh = meshio.read(path, file_format=file_format)
     except Exception as exc:  # meshio raises many kinds; all mean "cannot read"
