@@ -253,19 +253,26 @@ def _twist(modes, spec, idx, w, pieces):
         other = sample_line(modes, other_spec)
     oidx = select_nodes(modes, other_spec)
     x = modes.coordinates[idx, 0]
-    # Evaluate the other line just inside each piece so a joint takes the right span's side.
-    xe = x.copy()
-    for a, b in pieces:
-        eps = 1e-9 * (x[b - 1] - x[a])
-        xe[a] += eps
-        xe[b - 1] -= eps
+    # Evaluate the other line on the segment that belongs to the same side of a joint: the last
+    # node of a piece takes the segment ending there, every other node the one starting there.
+    last = np.zeros(len(x), dtype=bool)
+    last[[b - 1 for _, b in pieces]] = True
     lo, hi = other.x_start, other.x_end
-    if np.any((xe < lo - 1e-9) | (xe > hi + 1e-9)):
+    xt = 1e-9 * max(1.0, hi - lo)
+    if np.any((x < lo - xt) | (x > hi + xt)):
         raise ValueError(
             f"twist_from line covers x = {lo:.6g} .. {hi:.6g} m, the line x = {x.min():.6g} .. "
             f"{x.max():.6g} m: it must cover the whole line"
         )
-    z_other = other.evaluate(np.clip(xe, lo, hi), "z")
+    seg = np.where(
+        last,
+        np.searchsorted(other.x0, x - xt, side="right") - 1,
+        np.searchsorted(other.x0, x + xt, side="right") - 1,
+    )
+    seg = np.clip(seg, 0, len(other.x0) - 1)
+    xi = np.clip((x - other.x0[seg]) / other.length[seg], 0.0, 1.0)
+    c = other.coef["z"][:, seg, :]
+    z_other = c[..., 0] + xi * (c[..., 1] + xi * (c[..., 2] + xi * c[..., 3]))
     ox = modes.coordinates[oidx, 0]
     y_other = np.interp(x, ox, modes.coordinates[oidx, 1])
     dy = modes.coordinates[idx, 1] - y_other
