@@ -1,0 +1,74 @@
+"""``vbi3d models``: list the bundled vehicles and trains; ``vbi3d models show NAME``."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    """Add the ``models`` sub-command to the ``vbi3d`` parser."""
+    p = subparsers.add_parser("models", help="list or describe bundled vehicles and trains",
+                              description="List the vehicles and trains in models/, or show "
+                                          "one (DOFs, masses, axles, static loads, "
+                                          "frequencies with the rails fixed; SI units).")
+    p.set_defaults(func=_list)
+    sub = p.add_subparsers(dest="models_command", metavar="ACTION")
+    show = sub.add_parser("show", help="describe one vehicle or train")
+    show.add_argument("name", help="model name (see `vbi3d models`) or path of a .toml file")
+    show.add_argument("--json", action="store_true", help="print JSON for scripts")
+    show.add_argument("--dimension", choices=("3d", "2d"), default="3d",
+                      help="3D model or the vertical-plane 2D model (default 3d)")
+    show.set_defaults(func=_show)
+
+
+def _list(args) -> int:
+    from .library import list_models, load_train
+
+    for kind, names in list_models().items():
+        print(f"{kind} (models/{kind}):")
+        for name in names:
+            try:
+                t = load_train(name)
+                info = f"{t.n_dofs:4d} DOFs  {t.n_axles:3d} axles  {t.mass / 1e3:8.1f} t  {t.name}"
+            except Exception as exc:  # keep listing; show the problem
+                info = f"error: {exc}"
+            print(f"  {name:32s} {info}")
+    return 0
+
+
+def _show(args) -> int:
+    from .library import load_train
+
+    train = load_train(args.name, dimension=args.dimension)
+    data = train.summary()
+    if len(train.units) == 1:
+        unit = train.units[0].summary()
+        data.update({k: unit[k] for k in ("template", "dof_names", "rail_names", "mode_labels")})
+        data["frequencies_hz"] = unit["frequencies_hz"]
+    if args.json:
+        json.dump(data, sys.stdout, indent=1)
+        print()
+        return 0
+    print(f"{data['name']}  ({data['dimension']}, {data['n_units']} unit(s))")
+    print(f"  source: {data['source']}")
+    print(f"  free DOFs: {data['n_dofs']}   axles: {data['n_axles']}   "
+          f"mass: {data['mass_kg']:.1f} kg   length: {data['length_m']:.3f} m")
+    for u, off in zip(train.units, train.unit_offsets, strict=True):
+        print(f"  unit at {off:8.3f} m: {u.name} [{u.template}] {u.n_dofs} DOFs, "
+              f"{u.mass:.1f} kg, {u.length:.3f} m")
+    print("  axle  position [m]  static load [kN]")
+    for i, (x, P) in enumerate(zip(data["axle_positions_m"], data["static_axle_loads_N"],
+                                   strict=True)):
+        print(f"  {i + 1:4d}  {x:12.3f}  {P / 1e3:14.2f}")
+    if "mode_labels" in data:
+        print("  natural frequencies with the rails fixed [Hz] (dominant DOF):")
+        for f, lab in zip(data["frequencies_hz"], data["mode_labels"], strict=True):
+            print(f"    {f:10.3f}  {lab}")
+    elif data["frequencies_hz"]:
+        fs = ", ".join(f"{f:.3f}" for f in data["frequencies_hz"][:30])
+        print(f"  distinct natural frequencies with the rails fixed [Hz]: {fs}"
+              + (" ..." if len(data["frequencies_hz"]) > 30 else ""))
+    return 0

@@ -1,0 +1,607 @@
+"""The multibody assembler: rigid bodies, attachment points, spring-dampers -> :class:`VehicleModel`.
+
+Every vehicle of vbi3d, from a moving load to an articulated group, is built here; nobody types
+a vehicle matrix.  The kinematics are linear (small rotations): the displacement of a point at
+lever arm ``a`` from the centre of gravity of a body with translation ``u`` and rotation ``theta``
+is ``u + theta x a``.
+
+Frame of a vehicle: x forward (the direction of travel), y to the left, z up; the origin is
+anywhere the template likes (templates use the car-body centre, or the front of the group), and
+z = 0 is the level of the axle centres.  Rail inputs are the motions of the rail at the wheel
+contact points, referred to that level (the wheel radius does not enter the linear kinematics).
+
+Generalised coordinates are ordered [free DOFs, rail inputs].  A body has either its own DOFs
+(a subset of ``x, y, z, roll, pitch, yaw``) or follows the rail at an axle:
+
+* 3D: ``z = (zL + zR)/2``, ``roll = (zL - zR)/(2 b0)``, ``y = (yL + yR)/2``;
+* 2D: ``z = axleK.z``.
+
+A rail-following body has no DOF of its own; its inertia lands in the rail blocks of M.
+
+Example
+-------
+>>> asm = Assembly(dimension="2d")
+>>> ws = asm.add_wheelset("ws1", x=0.0, mass=0.0, follow_rail=True)
+>>> body = asm.add_body("body", mass=5750.0, position=(0.0, 0.0, 1.0), dofs=("z",))
+>>> _ = asm.spring_damper(asm.point(body), asm.point(ws), "z", k=1.595e6, name="spring")
+>>> model = asm.assemble(name="sprung mass", length=1.0, front_x=0.5)
+>>> model.dof_names, model.rail_names
+(('body.z',), ('axle1.z',))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from vbi3d.units import G
+
+__all__ = [
+    "COMPONENTS",
+    "Assembly",
+    "Body",
+    "Contact",
+    "Element",
+    "Point",
+    "VehicleModel",
+]
+
+COMPONENTS = ("x", "y", "z", "roll", "pitch", "yaw")
+"""Motion components of a rigid body, in the order of its 6-vector (u_x, u_y, u_z, rx, ry, rz)."""
+
+_PLANAR = ("z", "pitch")
+_UNIT = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+_SIDES = ("left", "right")
+
+Row = dict[str, float]  # sparse linear form over generalised coordinates, keyed by name
+
+
+def _axpy(out: Row, alpha: float, row: Mapping[str, float]) -> Row:
+    if alpha != 0.0:
+        for key, value in row.items():
+            out[key] = out.get(key, 0.0) + alpha * value
+    return out
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body of a vehicle.
+
+    Attributes
+    ----------
+    name : str
+        Unique name; free DOFs are called ``"<name>.<component>"``.
+    mass : float
+        Mass [kg].
+    inertia : tuple of float
+        Roll, pitch and yaw moments of inertia (Ixx, Iyy, Izz) about the centre of gravity [kg m^2].
+    position : tuple of float
+        Centre of gravity in the vehicle frame (x forward, y left, z up from axle level) [m].
+    dofs : tuple of str
+        Own DOFs (components of :data:`COMPONENTS`); empty for a rail-following body.
+    axle : int or None
+        For a wheelset, the 0-based index of its axle.
+    follows_rail : bool
+        True if the body moves with the rail at its axle (no DOFs of its own).
+    b0 : float
+        Half the lateral distance between the two wheel-rail contact points [m].
+    """
+
+    name: str
+    mass: float
+    inertia: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    dofs: tuple[str, ...] = ()
+    axle: int | None = None
+    follows_rail: bool = False
+    b0: float = 0.75
+
+
+@dataclass(frozen=True)
+class Point:
+    """An attachment point: a body and a lever arm from its centre of gravity [m].
+
+    ``body`` is None for a rail point (the rail at wheel ``side`` of axle ``axle``).
+    """
+
+    body: str | None
+    lever: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    axle: int | None = None
+    side: str | None = None
+
+    def describe(self) -> str:
+        if self.body is None:
+            return f"rail(axle{self.axle + 1}.{self.side})"
+        return f"{self.body}{tuple(round(v, 4) for v in self.lever)}"
+
+
+@dataclass(frozen=True)
+class Element:
+    """A linear spring and viscous damper along ``direction`` between two points.
+
+    The relative displacement is ``(displacement of first - displacement of second) . e_dir``.
+
+    Attributes
+    ----------
+    name : str
+    first, second : Point
+    direction : {"x", "y", "z"}
+    k : float
+        Stiffness [N/m].
+    c : float
+        Viscous damping [N s/m].
+    """
+
+    name: str
+    first: Point
+    second: Point
+    direction: str
+    k: float
+    c: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """A wheel-rail spring the engine may open (vertical contact is one-sided).
+
+    Attributes
+    ----------
+    axle : int
+        0-based axle index (the rail input names use ``axle{axle + 1}``).
+    side : {"left", "right"}
+        Wheel side (in 2D both wheels of an axle act on ``axleK.z``).
+    direction : {"z", "y"}
+        Direction of the spring.
+    k : float
+        Stiffness [N/m].
+    c : float
+        Damping [N s/m].
+    w : numpy.ndarray
+        Row vector over [free, rail]: relative displacement wheel - rail = ``w @ u`` [m]; negative
+        is compression.  The spring force on the wheel is ``-k (w @ u) - c (w @ v)``.
+    one_sided : bool
+        True if the contact transmits compression only (vertical contact).
+    """
+
+    axle: int
+    side: str
+    direction: str
+    k: float
+    c: float
+    w: np.ndarray
+    one_sided: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class VehicleModel:
+    """A linear vehicle: sparse M, C, K over [free DOFs, rail inputs] and gravity.
+
+    Equations of motion: ``M a + C v + K u = gravity + R`` where ``R`` (non-zero on the rail
+    inputs only) is the force the rail puts on the vehicle.  ``u`` is measured from the unloaded
+    geometry, so gravity acts explicitly.  The force the vehicle puts on the rail at input r is
+    ``-(M a + C v + K u - gravity)_r`` (see :meth:`rail_forces`).
+
+    Attributes
+    ----------
+    name : str
+    dimension : {"3d", "2d"}
+    dof_names : tuple of str
+        Free DOFs, e.g. ``"body.z"``, ``"bogie1.roll"``, ``"ws3.y"`` [m or rad].
+    rail_names : tuple of str
+        Prescribed rail inputs, per axle ``"axleK.left.z"``, ``"axleK.right.z"``,
+        ``"axleK.left.y"``, ``"axleK.right.y"`` in 3D; ``"axleK.z"`` in 2D [m].
+    M, C, K : scipy.sparse.csr_matrix
+        Mass [kg, kg m^2], damping [N s/m] and stiffness [N/m] over [free, rail].
+    gravity : numpy.ndarray
+        Generalised gravity forces over [free, rail] [N or N m]; negative on vertical DOFs.
+    contacts : tuple of Contact
+        Wheel-rail springs (cars with wheelset DOFs); empty when wheelsets follow the rail.
+    axle_offsets : numpy.ndarray
+        Distance of each axle behind the front of the vehicle [m].
+    length : float
+        Length of the vehicle (front to rear) [m].
+    bodies : tuple of Body
+    elements : tuple of Element
+    template : str
+        Name of the template that built the model (informative).
+    """
+
+    name: str
+    dimension: str
+    dof_names: tuple[str, ...]
+    rail_names: tuple[str, ...]
+    M: sp.csr_matrix
+    C: sp.csr_matrix
+    K: sp.csr_matrix
+    gravity: np.ndarray
+    contacts: tuple[Contact, ...]
+    axle_offsets: np.ndarray
+    length: float
+    bodies: tuple[Body, ...] = ()
+    elements: tuple[Element, ...] = ()
+    template: str = ""
+    front_x: float = 0.0
+    mass_kg: float = 0.0
+    _kinematics: dict = field(default_factory=dict, repr=False)
+
+    # -- sizes and names ---------------------------------------------------------------------
+    @property
+    def n_dofs(self) -> int:
+        """Number of free DOFs."""
+        return len(self.dof_names)
+
+    @property
+    def n_rail(self) -> int:
+        """Number of rail inputs."""
+        return len(self.rail_names)
+
+    @property
+    def n_axles(self) -> int:
+        return len(self.axle_offsets)
+
+    @property
+    def mass(self) -> float:
+        """Total mass [kg] (bodies plus the mass equivalent W/g of constant point loads)."""
+        return self.mass_kg
+
+    def index(self, name: str) -> int:
+        """Position of a free DOF or rail input in [free, rail]."""
+        names = self.dof_names + self.rail_names
+        try:
+            return names.index(name)
+        except ValueError:
+            raise KeyError(f"{self.name}: no DOF or rail input {name!r}") from None
+
+    def rail_index(self, axle: int, side: str | None = None, direction: str = "z") -> int:
+        """Position in [free, rail] of the rail input of 0-based ``axle`` (``side`` in 3D)."""
+        if self.dimension == "2d":
+            return self.index(f"axle{axle + 1}.{direction}")
+        return self.index(f"axle{axle + 1}.{side}.{direction}")
+
+    def partition(self, A):
+        """Blocks (ff, fr, rf, rr) of a matrix over [free, rail]."""
+        n = self.n_dofs
+        A = sp.csr_matrix(A)
+        return A[:n, :n], A[:n, n:], A[n:, :n], A[n:, n:]
+
+    def point_row(self, body: str, at: Sequence[float], direction: str) -> np.ndarray:
+        """Row vector over [free, rail] giving the displacement [m] of the point of ``body`` at
+        vehicle-frame position ``at`` [m] along ``direction`` (for sensors: floor accelerations,
+        relative displacements)."""
+        b = next((b for b in self.bodies if b.name == body), None)
+        if b is None:
+            raise KeyError(f"{self.name}: no body {body!r}")
+        lever = tuple(float(a) - p for a, p in zip(at, b.position, strict=True))
+        row = _point_row(self._kinematics[body], lever, direction)
+        out = np.zeros(self.n_dofs + self.n_rail)
+        names = self.dof_names + self.rail_names
+        for key, value in row.items():
+            out[names.index(key)] += value
+        return out
+
+    # -- statics and modes (rails fixed) -----------------------------------------------------
+    def static_displacement(self) -> np.ndarray:
+        """Free-DOF displacements under gravity with the rails fixed at zero [m, rad]."""
+        n = self.n_dofs
+        if n == 0:
+            return np.zeros(0)
+        Kff = self.K[:n, :n].toarray()
+        try:
+            return scipy.linalg.solve(Kff, self.gravity[:n], assume_a="sym")
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError) as exc:
+            raise ValueError(f"{self.name}: K is singular with the rails fixed ({exc})") from None
+
+    def static_state(self) -> np.ndarray:
+        """Full state [free, rail] of static equilibrium with the rails at zero."""
+        return np.concatenate([self.static_displacement(), np.zeros(self.n_rail)])
+
+    def rail_forces(self, u: np.ndarray, v: np.ndarray | None = None,
+                    a: np.ndarray | None = None) -> np.ndarray:
+        """Forces the vehicle puts on the rail inputs, ``-(M a + C v + K u - gravity)_r`` [N].
+
+        ``u``, ``v``, ``a`` are displacements, velocities, accelerations over [free, rail].
+        Vertical entries are negative when the vehicle pushes the rail down.
+        """
+        f = self.K @ u - self.gravity
+        if v is not None:
+            f = f + self.C @ v
+        if a is not None:
+            f = f + self.M @ a
+        return -np.asarray(f)[self.n_dofs:]
+
+    def static_rail_forces(self) -> np.ndarray:
+        """Forces on the rail inputs in static equilibrium with the rails fixed [N]."""
+        return self.rail_forces(self.static_state())
+
+    def static_axle_loads(self) -> np.ndarray:
+        """Static vertical load of each axle on the track [N], positive downward."""
+        forces = self.static_rail_forces()
+        loads = np.zeros(self.n_axles)
+        for i, name in enumerate(self.rail_names):
+            if name.endswith(".z"):
+                axle = int(name.split(".")[0][4:]) - 1
+                loads[axle] -= forces[i]
+        return loads
+
+    def modes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Natural frequencies [Hz] (ascending) and M-normalised mode shapes (columns over the
+        free DOFs), with the rails fixed."""
+        n = self.n_dofs
+        if n == 0:
+            return np.zeros(0), np.zeros((0, 0))
+        Mff = self.M[:n, :n].toarray()
+        Kff = self.K[:n, :n].toarray()
+        lam, phi = scipy.linalg.eigh(Kff, Mff)
+        lam = np.clip(lam, 0.0, None)
+        return np.sqrt(lam) / (2.0 * np.pi), phi
+
+    def natural_frequencies(self) -> np.ndarray:
+        """Natural frequencies with the rails fixed [Hz], ascending."""
+        return self.modes()[0]
+
+    def mode_labels(self) -> list[str]:
+        """For each mode, the free DOF with the largest share of kinetic energy."""
+        n = self.n_dofs
+        if n == 0:
+            return []
+        _, phi = self.modes()
+        Mdiag = self.M.diagonal()[:n]
+        energy = Mdiag[:, None] * phi**2
+        return [self.dof_names[i] for i in np.argmax(energy, axis=0)]
+
+    def summary(self) -> dict:
+        """Plain-data description (for ``vbi3d models show --json``)."""
+        return {
+            "name": self.name,
+            "template": self.template,
+            "dimension": self.dimension,
+            "n_dofs": self.n_dofs,
+            "dof_names": list(self.dof_names),
+            "rail_names": list(self.rail_names),
+            "mass_kg": self.mass,
+            "length_m": self.length,
+            "axle_positions_m": [float(x) for x in self.axle_offsets],
+            "static_axle_loads_N": [float(x) for x in self.static_axle_loads()],
+            "frequencies_hz": [float(f) for f in self.natural_frequencies()],
+            "mode_labels": self.mode_labels(),
+            "n_contacts": len(self.contacts),
+        }
+
+
+def _body_kinematics(body: Body, dimension: str) -> list[Row]:
+    """Six rows (one per component) giving the body's motion in generalised coordinates."""
+    rows: list[Row] = [{} for _ in COMPONENTS]
+    if body.follows_rail:
+        k = body.axle + 1
+        if dimension == "2d":
+            rows[2] = {f"axle{k}.z": 1.0}
+        else:
+            L, R = f"axle{k}.left", f"axle{k}.right"
+            rows[1] = {f"{L}.y": 0.5, f"{R}.y": 0.5}
+            rows[2] = {f"{L}.z": 0.5, f"{R}.z": 0.5}
+            rows[3] = {f"{L}.z": 0.5 / body.b0, f"{R}.z": -0.5 / body.b0}
+        return rows
+    for comp in body.dofs:
+        rows[COMPONENTS.index(comp)] = {f"{body.name}.{comp}": 1.0}
+    return rows
+
+
+def _point_row(kin: list[Row], lever: Sequence[float], direction: str) -> Row:
+    """Displacement of a point at ``lever`` along ``direction``: e.u + theta.(a x e)."""
+    e = np.array(_UNIT[direction])
+    a = np.asarray(lever, dtype=float)
+    g = np.concatenate([e, np.cross(a, e)])
+    row: Row = {}
+    for comp, coeff in enumerate(g):
+        if coeff != 0.0:
+            _axpy(row, float(coeff), kin[comp])
+    return row
+
+
+class Assembly:
+    """Collects bodies, points and elements of one vehicle and assembles a :class:`VehicleModel`.
+
+    Parameters
+    ----------
+    dimension : {"3d", "2d"}
+        In 2D every body keeps only its ``z`` and ``pitch`` DOFs and each axle has one rail input
+        ``axleK.z``; elements that no longer move anything are dropped.  So a template written
+        once for 3D gives the vertical-plane model from the same data.
+    """
+
+    def __init__(self, dimension: str = "3d"):
+        if dimension not in ("3d", "2d"):
+            raise ValueError(f'dimension must be "3d" or "2d", got {dimension!r}')
+        self.dimension = dimension
+        self.bodies: dict[str, Body] = {}
+        self.axles: list[float] = []
+        self.elements: list[Element] = []
+        self.contacts: list[tuple[Element, int, str, bool]] = []
+        self.loads: list[tuple[Point, str, float]] = []
+
+    # -- items -------------------------------------------------------------------------------
+    def add_body(self, name: str, *, mass: float, inertia: Sequence[float] = (0.0, 0.0, 0.0),
+                 position: Sequence[float] = (0.0, 0.0, 0.0),
+                 dofs: Sequence[str] = ("y", "z", "roll", "pitch", "yaw")) -> Body:
+        """Add a body with its own DOFs (mass [kg], inertia [kg m^2], position [m])."""
+        if name in self.bodies:
+            raise ValueError(f"duplicate body name {name!r}")
+        bad = [d for d in dofs if d not in COMPONENTS]
+        if bad:
+            raise ValueError(f"body {name!r}: unknown DOF {bad[0]!r} (known: {COMPONENTS})")
+        if self.dimension == "2d":
+            dofs = [d for d in dofs if d in _PLANAR]
+        body = Body(name, float(mass), tuple(float(v) for v in inertia),
+                    tuple(float(v) for v in position), tuple(dofs))
+        self.bodies[name] = body
+        return body
+
+    def add_axle(self, x: float) -> int:
+        """Register an axle at longitudinal position ``x`` [m]; returns its 0-based index."""
+        self.axles.append(float(x))
+        return len(self.axles) - 1
+
+    def add_wheelset(self, name: str, *, x: float, mass: float, roll_inertia: float = 0.0,
+                     b0: float = 0.75, follow_rail: bool = True,
+                     dofs: Sequence[str] = ("y", "z", "roll")) -> Body:
+        """Add a wheelset on a new axle at ``x`` [m] (centre at z = 0).
+
+        With ``follow_rail`` it moves with the rail (no DOFs); otherwise it has ``dofs`` and
+        must be connected to the rail by :meth:`contact` springs.
+        """
+        axle = self.add_axle(x)
+        if follow_rail:
+            body = Body(name, float(mass), (float(roll_inertia), 0.0, 0.0), (float(x), 0.0, 0.0),
+                        (), axle, True, float(b0))
+            if name in self.bodies:
+                raise ValueError(f"duplicate body name {name!r}")
+            self.bodies[name] = body
+            return body
+        body = self.add_body(name, mass=mass, inertia=(roll_inertia, 0.0, 0.0),
+                             position=(x, 0.0, 0.0), dofs=dofs)
+        body = Body(body.name, body.mass, body.inertia, body.position, body.dofs, axle, False,
+                    float(b0))
+        self.bodies[name] = body
+        return body
+
+    def point(self, body: Body | str, at: Sequence[float] | None = None) -> Point:
+        """Attachment point of ``body`` at vehicle-frame position ``at`` [m] (default: its CG)."""
+        b = self.bodies[body if isinstance(body, str) else body.name]
+        if at is None:
+            return Point(b.name)
+        lever = tuple(float(a) - p for a, p in zip(at, b.position, strict=True))
+        return Point(b.name, lever)
+
+    def rail_point(self, axle: int, side: str) -> Point:
+        """The rail under wheel ``side`` ("left"/"right") of 0-based ``axle``."""
+        if side not in _SIDES:
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        return Point(None, (0.0, 0.0, 0.0), axle, side)
+
+    def spring_damper(self, first: Point, second: Point, direction: str, *, k: float,
+                      c: float = 0.0, name: str = "") -> Element:
+        """Spring k [N/m] and damper c [N s/m] along ``direction`` between two points."""
+        if direction not in _UNIT:
+            raise ValueError(f"direction must be x, y or z, got {direction!r}")
+        if k < 0 or c < 0:
+            raise ValueError(f"element {name!r}: k and c must be >= 0 (k={k}, c={c})")
+        el = Element(name or f"e{len(self.elements) + 1}", first, second, direction,
+                     float(k), float(c))
+        self.elements.append(el)
+        return el
+
+    def contact(self, wheel: Point, axle: int, side: str, direction: str, *, k: float,
+                c: float = 0.0, one_sided: bool | None = None, name: str = "") -> Element:
+        """Wheel-rail spring between a wheel point and the rail; listed in ``contacts``."""
+        el = self.spring_damper(wheel, self.rail_point(axle, side), direction, k=k, c=c,
+                                name=name or f"contact.axle{axle + 1}.{side}.{direction}")
+        if one_sided is None:
+            one_sided = direction == "z"
+        self.contacts.append((el, axle, side, one_sided))
+        return el
+
+    def point_load(self, point: Point, direction: str, force: float) -> None:
+        """A constant force [N] on a point (moving loads; negative z is downward)."""
+        self.loads.append((point, direction, float(force)))
+
+    # -- assembly ----------------------------------------------------------------------------
+    def _rail_names(self) -> list[str]:
+        names = []
+        for i in range(len(self.axles)):
+            k = i + 1
+            if self.dimension == "2d":
+                names.append(f"axle{k}.z")
+            else:
+                names += [f"axle{k}.left.z", f"axle{k}.right.z",
+                          f"axle{k}.left.y", f"axle{k}.right.y"]
+        return names
+
+    def _row(self, point: Point, direction: str, kin: dict[str, list[Row]]) -> Row:
+        if point.body is None:
+            k = point.axle + 1
+            if direction == "x":
+                return {}
+            if self.dimension == "2d":
+                return {f"axle{k}.z": 1.0} if direction == "z" else {}
+            return {f"axle{k}.{point.side}.{direction}": 1.0}
+        return _point_row(kin[point.body], point.lever, direction)
+
+    def assemble(self, *, name: str, length: float, front_x: float,
+                 template: str = "") -> VehicleModel:
+        """Build the :class:`VehicleModel`.
+
+        ``front_x`` is the x of the vehicle's front [m]; axle offsets are ``front_x - x_axle``.
+        """
+        kin = {b.name: _body_kinematics(b, self.dimension) for b in self.bodies.values()}
+        dof_names = [f"{b.name}.{c}" for b in self.bodies.values() for c in b.dofs]
+        rail_names = self._rail_names()
+        names = dof_names + rail_names
+        index = {n: i for i, n in enumerate(names)}
+        nq = len(names)
+
+        def dense(row: Row) -> np.ndarray:
+            out = np.zeros(nq)
+            for key, value in row.items():
+                out[index[key]] += value
+            return out
+
+        M = np.zeros((nq, nq))
+        gravity = np.zeros(nq)
+        for b in self.bodies.values():
+            diag = (b.mass, b.mass, b.mass) + tuple(b.inertia)
+            for comp, m in enumerate(diag):
+                t = dense(kin[b.name][comp])
+                if m:
+                    M += m * np.outer(t, t)
+            gravity -= b.mass * G * dense(kin[b.name][2])
+        for point, direction, force in self.loads:
+            gravity += force * dense(self._row(point, direction, kin))
+
+        K = np.zeros((nq, nq))
+        C = np.zeros((nq, nq))
+        kept: list[Element] = []
+        rows: dict[int, np.ndarray] = {}
+        for el in self.elements:
+            if el.k == 0.0 and el.c == 0.0:
+                continue
+            w = dense(self._row(el.first, el.direction, kin)) - dense(
+                self._row(el.second, el.direction, kin))
+            if not np.any(w):
+                continue  # moves nothing in this dimension (e.g. a lateral spring in 2D)
+            K += el.k * np.outer(w, w)
+            C += el.c * np.outer(w, w)
+            kept.append(el)
+            rows[id(el)] = w
+        contacts = tuple(
+            Contact(axle, side, el.direction, el.k, el.c, rows[id(el)], one_sided)
+            for el, axle, side, one_sided in self.contacts if id(el) in rows
+        )
+        mass = sum(b.mass for b in self.bodies.values())
+        mass -= sum(f for _, d, f in self.loads if d == "z") / G
+        return VehicleModel(
+            name=name,
+            dimension=self.dimension,
+            dof_names=tuple(dof_names),
+            rail_names=tuple(rail_names),
+            M=_sparse(M), C=_sparse(C), K=_sparse(K),
+            gravity=gravity,
+            contacts=contacts,
+            axle_offsets=float(front_x) - np.asarray(self.axles, dtype=float),
+            length=float(length),
+            bodies=tuple(self.bodies.values()),
+            elements=tuple(kept),
+            template=template,
+            front_x=float(front_x),
+            mass_kg=float(mass),
+            _kinematics=kin,
+        )
+
+
+def _sparse(A: np.ndarray) -> sp.csr_matrix:
+    """CSR copy of ``A`` without round-off entries (|a| < 1e-14 max|A|)."""
+    scale = float(np.abs(A).max()) if A.size else 0.0
+    return sp.csr_matrix(np.where(np.abs(A) > 1e-14 * scale, A, 0.0))
