@@ -104,9 +104,10 @@ def select_nodes(modes: ModeSet, spec: LineNodes) -> np.ndarray:
     d = _distance_to_polyline(modes.coordinates, pts)
     near = np.flatnonzero(d <= spec.tolerance)
     if len(near) < 2:
+        i = int(np.argmin(d))
         raise ValueError(
-            f"the polyline has {len(near)} node(s) within tolerance {spec.tolerance} m; the "
-            f"nearest nodes are {np.sort(d)[:2].round(6).tolist()} m away"
+            f"the polyline has {len(near)} node(s) within tolerance {spec.tolerance} m of it "
+            f"(at least 2 needed); the nearest node, {modes.node_ids[i]}, is {d[i]:.6g} m away"
         )
     # At one x keep only the node(s) nearest the polyline (several if they coincide).
     xtol = _xtol(x_all[near])
