@@ -97,8 +97,9 @@ def test_polyline_and_node_order_from_line_elements(tmp_path):
     # Renumber so that the first node of span 2 (index 11) has a lower id than the last of span 1.
     ids = modes.node_ids.copy()
     ids[10], ids[11] = ids[11], ids[10]
-    swapped = ModeSet(ids, modes.coordinates, modes.shapes, modes.frequencies,
-                      edges=modes.edges, source="swapped")
+    swapped = ModeSet(
+        ids, modes.coordinates, modes.shapes, modes.frequencies, edges=modes.edges, source="swapped"
+    )
     spec = LineNodes(polyline=((-1.0, 0.0, 0.0), (50.0, 0.0, 0.0)), tolerance=1e-3)
     idx = select_nodes(swapped, spec)
     np.testing.assert_array_equal(idx, np.arange(22))
@@ -111,9 +112,13 @@ def test_polyline_nearest_nodes_only(tmp_path):
     frame, built = frame_and_modes()
     m = read_modes(write_vtu(tmp_path / "m.vtu", frame, built))
     other = m.coordinates + [0.0, 0.3, 0.0]
-    two = ModeSet(np.concatenate([m.node_ids, m.node_ids + 100]),
-                  np.vstack([m.coordinates, other]), np.concatenate([m.shapes, m.shapes]),
-                  m.frequencies, source="two")
+    two = ModeSet(
+        np.concatenate([m.node_ids, m.node_ids + 100]),
+        np.vstack([m.coordinates, other]),
+        np.concatenate([m.shapes, m.shapes]),
+        m.frequencies,
+        source="two",
+    )
     idx = select_nodes(two, LineNodes(polyline=((0, 0.05, 0), (45, 0.05, 0)), tolerance=0.2))
     assert set(two.node_ids[idx]) == set(m.node_ids)
 
@@ -136,8 +141,14 @@ def test_modal_masses_scale_to_unit(tmp_path):
     frame, built = frame_and_modes()
     modes = read_modes(write_vtu(tmp_path / "m.vtu", frame, built))
     mj = np.linspace(2.0, 50.0, modes.n_modes)
-    heavy = ModeSet(modes.node_ids, modes.coordinates, modes.shapes * np.sqrt(mj),
-                    modes.frequencies, mj, source="heavy")
+    heavy = ModeSet(
+        modes.node_ids,
+        modes.coordinates,
+        modes.shapes * np.sqrt(mj),
+        modes.frequencies,
+        mj,
+        source="heavy",
+    )
     bridge = modal_bridge_from_modes(heavy, {"T1": all_nodes(heavy)})
     assert rel_error(built.track().shapes(X), bridge.track().shapes(X)) < 1e-12
 

@@ -90,8 +90,13 @@ def test_overrides_selection_and_scale(tmp_path):
     xyz = np.column_stack([frame.x, np.zeros(n), np.zeros(n)]) @ R.T * 1000.0
     trans = np.einsum("ab,nbm->nam", R, phi[:, :3]) * 1000.0 * np.sqrt(mj)
     rot = np.einsum("ab,nbm->nam", R, phi[:, 3:]) * np.sqrt(mj)
-    write_npz_modes(tmp_path / "m.npz", np.arange(1, n + 1) * 10, xyz,
-                    np.concatenate([trans, rot], axis=1), node_sets={"rail": np.arange(1, n + 1) * 10})
+    write_npz_modes(
+        tmp_path / "m.npz",
+        np.arange(1, n + 1) * 10,
+        xyz,
+        np.concatenate([trans, rot], axis=1),
+        node_sets={"rail": np.arange(1, n + 1) * 10},
+    )
     freqs = ", ".join(repr(float(f)) for f in built.frequencies)
     masses = ", ".join(repr(float(m)) for m in mj)
     bridge = build(
@@ -121,17 +126,23 @@ def test_selected_frequencies(tmp_path):
     frame, built = frame_and_modes()
     write_csv(tmp_path / "m.csv", frame, built)
     (tmp_path / "m.csv").write_text(
-        "\n".join(line for line in (tmp_path / "m.csv").read_text().splitlines()
-                  if not line.startswith("#"))
+        "\n".join(
+            line
+            for line in (tmp_path / "m.csv").read_text().splitlines()
+            if not line.startswith("#")
+        )
     )
-    b = build(tmp_path, f"""
+    b = build(
+        tmp_path,
+        f"""
         [bridge.modes]
         file = "m.csv"
         modes = [2, 4]
         frequencies_hz = [14.2, 17.75]
         [bridge.modes.tracks.T]
         nodes = {ALL}
-        """)
+        """,
+    )
     np.testing.assert_array_equal(b.frequencies, [14.2, 17.75])
 
 
@@ -156,85 +167,133 @@ def vtk_without_frequencies(tmp_path):
 
 
 def test_error_missing_frequencies(tmp_path, vtk_without_frequencies):
-    expect_error(tmp_path, f"""
+    expect_error(
+        tmp_path,
+        f"""
         [bridge.modes]
         file = "m.vtk"
         [bridge.modes.tracks.T]
         nodes = {ALL}
-        """, "[bridge.modes]", '"frequencies_hz"', "m.vtk", "holds no frequencies")
+        """,
+        "[bridge.modes]",
+        '"frequencies_hz"',
+        "m.vtk",
+        "holds no frequencies",
+    )
 
 
 def test_error_wrong_number_of_frequencies(tmp_path, vtk_without_frequencies):
-    expect_error(tmp_path, f"""
+    expect_error(
+        tmp_path,
+        f"""
         [bridge.modes]
         file = "m.vtk"
         frequencies_hz = [1.0, 2.0]
         [bridge.modes.tracks.T]
         nodes = {ALL}
-        """, '"frequencies_hz"', "expected 10 values")
+        """,
+        '"frequencies_hz"',
+        "expected 10 values",
+    )
 
 
 def test_error_unknown_node_ids(tmp_path):
     frame, built = frame_and_modes()
     write_vtu(tmp_path / "m.vtu", frame, built)
-    expect_error(tmp_path, """
+    expect_error(
+        tmp_path,
+        """
         [bridge.modes]
         file = "m.vtu"
         [bridge.modes.tracks.T1]
         nodes = [1, 2, 3, 999, 1000]
-        """, '"tracks.T1"', "node ids 999, 1000 are not in", "m.vtu", "from 1 to 22")
+        """,
+        '"tracks.T1"',
+        "node ids 999, 1000 are not in",
+        "m.vtu",
+        "from 1 to 22",
+    )
 
 
 def test_error_missing_node_set(tmp_path):
     frame, built = frame_and_modes()
     write_npz(tmp_path / "m.npz", frame, built)
-    expect_error(tmp_path, """
+    expect_error(
+        tmp_path,
+        """
         [bridge.modes]
         file = "m.npz"
         [bridge.modes.tracks.T1]
         node_set = "rail_left"
-        """, "no node set 'rail_left'", "node sets there: deck")
+        """,
+        "no node set 'rail_left'",
+        "node sets there: deck",
+    )
 
 
 def test_error_polyline_misses_nodes(tmp_path):
     frame, built = frame_and_modes()
     write_vtu(tmp_path / "m.vtu", frame, built)
-    expect_error(tmp_path, """
+    expect_error(
+        tmp_path,
+        """
         [bridge.modes]
         file = "m.vtu"
         [bridge.modes.tracks.T1]
         polyline_m = [[0.0, 5.0, 0.0], [45.0, 5.0, 0.0]]
-        """, "0 node(s) within tolerance 0.01 m", "is 5 m away")
+        """,
+        "0 node(s) within tolerance 0.01 m",
+        "is 5 m away",
+    )
 
 
 def test_error_unknown_key_and_mode(tmp_path):
     frame, built = frame_and_modes()
     write_vtu(tmp_path / "m.vtu", frame, built)
-    expect_error(tmp_path, f"""
+    expect_error(
+        tmp_path,
+        f"""
         [bridge.modes]
         file = "m.vtu"
         mode = [1, 2]
         [bridge.modes.tracks.T1]
         nodes = {ALL}
-        """, 'key "mode": unknown key')
-    expect_error(tmp_path, f"""
+        """,
+        'key "mode": unknown key',
+    )
+    expect_error(
+        tmp_path,
+        f"""
         [bridge.modes]
         file = "m.vtu"
         modes = [1, 11]
         [bridge.modes.tracks.T1]
         nodes = {ALL}
-        """, 'key "modes"', "modes 11 are not in", "modes there: 1-10")
-    expect_error(tmp_path, """
+        """,
+        'key "modes"',
+        "modes 11 are not in",
+        "modes there: 1-10",
+    )
+    expect_error(
+        tmp_path,
+        """
         [bridge.modes]
         file = "m.vtu"
-        """, "no line on the deck")
-    expect_error(tmp_path, f"""
+        """,
+        "no line on the deck",
+    )
+    expect_error(
+        tmp_path,
+        f"""
         [bridge.modes]
         file = "m.vtu"
         [bridge.modes.tracks.T1]
         nodes = {ALL}
         node_set = "deck"
-        """, "[bridge.modes.tracks.T1]", "give exactly one of nodes")
+        """,
+        "[bridge.modes.tracks.T1]",
+        "give exactly one of nodes",
+    )
 
 
 def test_error_mass_check(tmp_path):
@@ -271,8 +330,10 @@ def test_error_file_contents(tmp_path):
     with pytest.raises(InputError, match=r"c\.npz.*missing arrays \['shapes'\]"):
         read_modes(tmp_path / "c.npz")
     meshio = pytest.importorskip("meshio")
-    meshio.write(tmp_path / "d.vtu", meshio.Mesh(np.zeros((2, 3)), [("line", [[0, 1]])],
-                                                point_data={"disp": np.zeros((2, 3))}))
+    meshio.write(
+        tmp_path / "d.vtu",
+        meshio.Mesh(np.zeros((2, 3)), [("line", [[0, 1]])], point_data={"disp": np.zeros((2, 3))}),
+    )
     with pytest.raises(InputError, match=r"d\.vtu.*no mode shapes.*'disp'"):
         read_modes(tmp_path / "d.vtu")
     (tmp_path / "e.unv").write_text("    -1\n  2411\n    -1\n")

@@ -20,7 +20,12 @@ from vbi3d.config import InputError, Table
 from vbi3d.io.modes import ModeSet, axes_matrix, read_modes, reader_for
 from vbi3d.io.sample import LineNodes, classify_line, line_modal_mass, sample_line
 
-__all__ = ["MassCheck", "modal_bridge_from_modes", "modal_bridge_from_table", "line_nodes_from_table"]
+__all__ = [
+    "MassCheck",
+    "line_nodes_from_table",
+    "modal_bridge_from_modes",
+    "modal_bridge_from_table",
+]
 
 ACTIONS = ("error", "warn", "rescale")
 
@@ -92,14 +97,14 @@ def modal_bridge_from_modes(
         bad = np.flatnonzero(~(np.abs(total - 1.0) <= mass_check.tolerance))
         if mass_check.action == "rescale":
             if np.any(~(total > 0)):
-                raise ValueError(f"{src}: modes {modes.numbers[total <= 0].tolist()} have no "
-                                 f"motion on line {mass_check.line!r}; cannot rescale")
+                raise ValueError(
+                    f"{src}: modes {modes.numbers[total <= 0].tolist()} have no "
+                    f"motion on line {mass_check.line!r}; cannot rescale"
+                )
             scale = 1.0 / np.sqrt(total)
             sampled = {k: _scaled(v, scale) for k, v in sampled.items()}
         elif len(bad):
-            listing = ", ".join(
-                f"mode {modes.numbers[i]}: {total[i]:.4g}" for i in bad[:8]
-            )
+            listing = ", ".join(f"mode {modes.numbers[i]}: {total[i]:.4g}" for i in bad[:8])
             msg = (
                 f"{src}: shapes do not look mass-normalised: int m phi^2 + I_p phi_rx^2 dx along "
                 f"line {mass_check.line!r} should be 1 within {mass_check.tolerance}, got "
@@ -125,7 +130,9 @@ def modal_bridge_from_modes(
 
 
 def _scaled(line, scale):
-    return type(line)(line.x0, line.length, {q: c * scale[:, None, None] for q, c in line.coef.items()})
+    return type(line)(
+        line.x0, line.length, {q: c * scale[:, None, None] for q, c in line.coef.items()}
+    )
 
 
 # -- the scenario table ------------------------------------------------------------------------
@@ -136,22 +143,36 @@ def line_nodes_from_table(t: Table, *, nested: bool = True) -> LineNodes:
     poly = t.any("polyline_m", None)
     tol = t.float("tolerance_m", 0.01, positive=True)
     slopes = t.str("slopes", None, choices=("rotations", "spline", "pchip"))
-    given = [k for k, v in (("nodes", nodes), ("node_set", node_set), ("polyline_m", poly))
-             if v is not None]
+    given = [
+        k
+        for k, v in (("nodes", nodes), ("node_set", node_set), ("polyline_m", poly))
+        if v is not None
+    ]
     if len(given) != 1:
-        raise t.error(None, "give exactly one of nodes (node numbers), node_set (a set name) "
-                      "and polyline_m ([[x, y, z], ...] in m)"
-                      + (f"; got {', '.join(given)}" if given else ""))
+        raise t.error(
+            None,
+            "give exactly one of nodes (node numbers), node_set (a set name) "
+            "and polyline_m ([[x, y, z], ...] in m)"
+            + (f"; got {', '.join(given)}" if given else ""),
+        )
     if nodes is not None:
-        if (not isinstance(nodes, list) or len(nodes) < 2
-                or not all(isinstance(v, int) and not isinstance(v, bool) for v in nodes)):
+        if (
+            not isinstance(nodes, list)
+            or len(nodes) < 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) for v in nodes)
+        ):
             raise t.error("nodes", "expected an array of at least two node numbers (integers)")
         nodes = tuple(nodes)
     if poly is not None:
-        ok = isinstance(poly, list) and len(poly) >= 2 and all(
-            isinstance(p, list) and len(p) == 3
-            and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p)
-            for p in poly
+        ok = (
+            isinstance(poly, list)
+            and len(poly) >= 2
+            and all(
+                isinstance(p, list)
+                and len(p) == 3
+                and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p)
+                for p in poly
+            )
         )
         if not ok:
             raise t.error("polyline_m", "expected at least two points [x, y, z] in m")
@@ -160,8 +181,14 @@ def line_nodes_from_table(t: Table, *, nested: bool = True) -> LineNodes:
     if nested and "twist_from" in t:
         twist = line_nodes_from_table(t.table("twist_from"), nested=False)
     t.finish()
-    return LineNodes(nodes=nodes, node_set=node_set, polyline=poly, tolerance=tol,
-                     twist_from=twist, slopes=slopes)
+    return LineNodes(
+        nodes=nodes,
+        node_set=node_set,
+        polyline=poly,
+        tolerance=tol,
+        twist_from=twist,
+        slopes=slopes,
+    )
 
 
 def _per_mode(t: Table, key: str, n_file: int, n_sel: int, positive=True):
@@ -194,15 +221,20 @@ def modal_bridge_from_table(table: Table, *, damping=0.0) -> ModalBridge:
     try:
         axes_matrix(axes)
     except ValueError as exc:
-        raise t.error("axes", f"{exc} (vbi3d x, y, z as file axes, e.g. ['x', '-z', 'y'])") from None
+        raise t.error(
+            "axes", f"{exc} (vbi3d x, y, z as file axes, e.g. ['x', '-z', 'y'])"
+        ) from None
     origin = t.floats("origin_m", [0.0, 0.0, 0.0], length=3)
     modes = read_modes(path, fmt).transformed(length_scale=scale, origin=origin, axes=axes)
     n_file = modes.n_modes
 
     numbers = t.any("modes", None)
     if numbers is not None:
-        if (not isinstance(numbers, list) or not numbers
-                or not all(isinstance(v, int) and not isinstance(v, bool) for v in numbers)):
+        if (
+            not isinstance(numbers, list)
+            or not numbers
+            or not all(isinstance(v, int) and not isinstance(v, bool) for v in numbers)
+        ):
             raise t.error("modes", "expected an array of mode numbers (integers, from 1)")
     n_sel = n_file if numbers is None else len(numbers)
     freqs = _per_mode(t, "frequencies_hz", n_file, n_sel)
@@ -225,14 +257,20 @@ def modal_bridge_from_table(table: Table, *, damping=0.0) -> ModalBridge:
             "[Hz]",
         )
     if np.any(modes.frequencies <= 0):
-        raise t.error("frequencies_hz", f"frequencies must be positive, got "
-                      f"{modes.frequencies.tolist()} (from {path} or this table)")
+        raise t.error(
+            "frequencies_hz",
+            f"frequencies must be positive, got "
+            f"{modes.frequencies.tolist()} (from {path} or this table)",
+        )
     fmax = t.float("max_frequency_hz", None, positive=True)
     if fmax is not None:
         keep = np.flatnonzero(modes.frequencies <= fmax)
         if len(keep) == 0:
-            raise t.error("max_frequency_hz", f"no mode of {path} is at or below {fmax} Hz "
-                          f"(lowest {modes.frequencies.min():.4g} Hz)")
+            raise t.error(
+                "max_frequency_hz",
+                f"no mode of {path} is at or below {fmax} Hz "
+                f"(lowest {modes.frequencies.min():.4g} Hz)",
+            )
         modes = modes.select(modes.numbers[keep])
 
     lines: dict[str, LineNodes] = {}
@@ -245,8 +283,11 @@ def modal_bridge_from_table(table: Table, *, damping=0.0) -> ModalBridge:
             raise t.error("axis", f"a track is named {AXIS!r} too; rename the track")
         lines[AXIS] = line_nodes_from_table(t.table("axis"))
     if not lines:
-        raise t.error(None, "no line on the deck: give [bridge.modes.tracks.<name>] (nodes, "
-                      "node_set or polyline_m) and/or [bridge.modes.axis]")
+        raise t.error(
+            None,
+            "no line on the deck: give [bridge.modes.tracks.<name>] (nodes, "
+            "node_set or polyline_m) and/or [bridge.modes.axis]",
+        )
 
     check = None
     if "mass_check" in t:

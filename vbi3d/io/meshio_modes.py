@@ -23,9 +23,11 @@ import numpy as np
 from vbi3d.config import InputError
 from vbi3d.io.modes import ModeSet, register_reader
 
-__all__ = ["read_meshio", "meshio_formats", "MODE_NAME"]
+__all__ = ["MODE_NAME", "meshio_formats", "read_meshio"]
 
-MODE_NAME = re.compile(r"^(?:mode|eigenmode|eigen_mode|phi)[ _\-]?(\d+)(?:[ _\-](rotations?))?$", re.I)
+MODE_NAME = re.compile(
+    r"^(?:mode|eigenmode|eigen_mode|phi)[ _\-]?(\d+)(?:[ _\-](rotations?))?$", re.I
+)
 """Point-data names accepted as mode shapes: group 1 is the mode number, group 2 a rotation."""
 
 _FREQ_KEYS = ("frequencies_hz", "frequencies", "frequency_hz", "freq_hz")
@@ -75,18 +77,30 @@ def read_meshio(path: Path, file_format: str | None = None) -> ModeSet:
         a = np.asarray(arr, dtype=float).reshape(n, -1)
         if m.group(2):
             if a.shape[1] != 3:
-                raise InputError(src, "", f"point data {name!r}: expected 3 rotation components "
-                                 f"(rx, ry, rz), got {a.shape[1]}")
+                raise InputError(
+                    src,
+                    "",
+                    f"point data {name!r}: expected 3 rotation components "
+                    f"(rx, ry, rz), got {a.shape[1]}",
+                )
             rots[k] = a
         else:
             if a.shape[1] not in (3, 6):
-                raise InputError(src, "", f"point data {name!r}: expected 3 (ux, uy, uz) or 6 "
-                                 f"(ux .. rz) components, got {a.shape[1]}")
+                raise InputError(
+                    src,
+                    "",
+                    f"point data {name!r}: expected 3 (ux, uy, uz) or 6 "
+                    f"(ux .. rz) components, got {a.shape[1]}",
+                )
             trans[k] = a
     if not trans:
         names = ", ".join(repr(k) for k in mesh.point_data) or "none"
-        raise InputError(src, "", f"no mode shapes: expected point data named 'mode_1', "
-                         f"'mode_2', ... (3 or 6 components); point data here: {names}")
+        raise InputError(
+            src,
+            "",
+            f"no mode shapes: expected point data named 'mode_1', "
+            f"'mode_2', ... (3 or 6 components); point data here: {names}",
+        )
     for k in rots:
         if k not in trans:
             raise InputError(src, "", f"rotations of mode {k} but no point data 'mode_{k}'")
@@ -94,8 +108,12 @@ def read_meshio(path: Path, file_format: str | None = None) -> ModeSet:
     with_rot = [k for k in numbers if trans[k].shape[1] == 6 or k in rots]
     if with_rot and len(with_rot) != len(numbers):
         missing = [k for k in numbers if k not in with_rot]
-        raise InputError(src, "", f"modes {with_rot} have rotations but modes {missing} do not: "
-                         "give all modes with or all without rotations")
+        raise InputError(
+            src,
+            "",
+            f"modes {with_rot} have rotations but modes {missing} do not: "
+            "give all modes with or all without rotations",
+        )
     blocks = []
     for k in numbers:
         a = trans[k]
@@ -137,7 +155,8 @@ def _field(mesh, keys, n_modes, src):
         if key in mesh.field_data:
             v = np.asarray(mesh.field_data[key], dtype=float).ravel()
             if len(v) != n_modes:
-                raise InputError(src, "", f"field data {key!r} has {len(v)} values for "
-                                 f"{n_modes} modes")
+                raise InputError(
+                    src, "", f"field data {key!r} has {len(v)} values for {n_modes} modes"
+                )
             return v
     return None

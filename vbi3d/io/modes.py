@@ -26,11 +26,11 @@ from vbi3d.config import InputError
 
 __all__ = [
     "COMPONENTS",
-    "ModeSet",
     "READERS",
+    "ModeSet",
     "read_modes",
-    "register_reader",
     "reader_for",
+    "register_reader",
 ]
 
 COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -275,9 +275,7 @@ def axes_matrix(axes) -> np.ndarray:
     if len(axes) != 3 or not np.isclose(abs(np.linalg.det(R)), 1.0):
         raise ValueError(f"axes {list(axes)} must name each of x, y, z once")
     if np.linalg.det(R) < 0:
-        raise ValueError(
-            f"axes {list(axes)} mirror the model (left-handed); negate one of them"
-        )
+        raise ValueError(f"axes {list(axes)} mirror the model (left-handed); negate one of them")
     return R
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from vbi3d.bridge.line import ModeLine, hermite_coefficients, linear_coefficients
 from vbi3d.io.modes import ModeSet
 
-__all__ = ["LineNodes", "select_nodes", "sample_line", "line_modal_mass", "classify_line"]
+__all__ = ["LineNodes", "classify_line", "line_modal_mass", "sample_line", "select_nodes"]
 
 SLOPES = ("rotations", "spline", "pchip")
 
@@ -245,8 +245,10 @@ def sample_line(modes: ModeSet, spec: LineNodes, *, with_ux: bool = False) -> Mo
 
 def _twist(modes, spec, idx, w, pieces):
     other_spec = LineNodes(
-        nodes=spec.twist_from.nodes, node_set=spec.twist_from.node_set,
-        polyline=spec.twist_from.polyline, tolerance=spec.twist_from.tolerance,
+        nodes=spec.twist_from.nodes,
+        node_set=spec.twist_from.node_set,
+        polyline=spec.twist_from.polyline,
+        tolerance=spec.twist_from.tolerance,
         slopes=spec.twist_from.slopes or spec.slopes,
     )
     with warnings.catch_warnings():

@@ -52,8 +52,11 @@ def read_csv(path: Path) -> ModeSet:
                     try:
                         vals = [float(v) for v in re.split(r"[,\s;]+", m.group(2).strip()) if v]
                     except ValueError:
-                        raise InputError(src, "", f"line {lineno}: {m.group(1)} must be numbers, "
-                                         f"got {m.group(2)!r}") from None
+                        raise InputError(
+                            src,
+                            "",
+                            f"line {lineno}: {m.group(1)} must be numbers, got {m.group(2)!r}",
+                        ) from None
                     meta[_META[m.group(1).lower()]] = np.array(vals)
                 continue
             rows.append(next(csv.reader([s])))
@@ -70,8 +73,12 @@ def read_csv(path: Path) -> ModeSet:
         if m:
             modes.setdefault(int(m.group(2)), {})[m.group(1)] = i
         elif i != node_col and h not in ("x", "y", "z"):
-            raise InputError(src, "", f"unknown column {rows[0][i]!r} (expected node, x, y, z, "
-                             "ux_<k>, uy_<k>, uz_<k>, rx_<k>, ry_<k>, rz_<k>)")
+            raise InputError(
+                src,
+                "",
+                f"unknown column {rows[0][i]!r} (expected node, x, y, z, "
+                "ux_<k>, uy_<k>, uz_<k>, rx_<k>, ry_<k>, rz_<k>)",
+            )
     if not modes:
         raise InputError(src, "", "no mode columns: expected ux_1, uy_1, uz_1, ...")
     numbers = sorted(modes)
@@ -79,8 +86,12 @@ def read_csv(path: Path) -> ModeSet:
     if rot:
         incomplete = [k for k in numbers if not all(c in modes[k] for c in ("rx", "ry", "rz"))]
         if incomplete:
-            raise InputError(src, "", f"rotations rx_k, ry_k, rz_k must be given for every mode "
-                             f"or for none; incomplete for modes {incomplete}")
+            raise InputError(
+                src,
+                "",
+                f"rotations rx_k, ry_k, rz_k must be given for every mode "
+                f"or for none; incomplete for modes {incomplete}",
+            )
     ncomp = 6 if rot else 3
     body = rows[1:]
     if not body:
@@ -88,16 +99,18 @@ def read_csv(path: Path) -> ModeSet:
     data = np.full((len(body), len(header)), np.nan)
     for r, row in enumerate(body):
         if len(row) != len(header):
-            raise InputError(src, "", f"data row {r + 1} has {len(row)} values, the header "
-                             f"{len(header)}")
+            raise InputError(
+                src, "", f"data row {r + 1} has {len(row)} values, the header {len(header)}"
+            )
         for c, v in enumerate(row):
             v = v.strip()
             if v:
                 try:
                     data[r, c] = float(v)
                 except ValueError:
-                    raise InputError(src, "", f"data row {r + 1}, column {rows[0][c]!r}: "
-                                     f"not a number: {v!r}") from None
+                    raise InputError(
+                        src, "", f"data row {r + 1}, column {rows[0][c]!r}: not a number: {v!r}"
+                    ) from None
     if np.isnan(data[:, [node_col] + [header.index(c) for c in "xyz"]]).any():
         raise InputError(src, "", "every row needs node, x, y and z")
     shapes = np.zeros((len(body), ncomp, len(numbers)))
@@ -107,16 +120,26 @@ def read_csv(path: Path) -> ModeSet:
                 col = data[:, modes[k][name]]
                 if np.isnan(col).any():
                     r = int(np.flatnonzero(np.isnan(col))[0])
-                    raise InputError(src, "", f"mode {k}: no value of {name}_{k} for node "
-                                     f"{int(data[r, node_col])}")
+                    raise InputError(
+                        src,
+                        "",
+                        f"mode {k}: no value of {name}_{k} for node {int(data[r, node_col])}",
+                    )
                 shapes[:, c, j] = col
     ids = data[:, node_col]
     if np.any(ids != np.round(ids)):
         raise InputError(src, "", "node numbers must be integers")
     xyz = data[:, [header.index(c) for c in "xyz"]]
     return ModeSet(
-        ids.astype(int), xyz, shapes, meta.get("frequencies"), meta.get("modal_masses"),
-        np.array(numbers), {}, None, src,
+        ids.astype(int),
+        xyz,
+        shapes,
+        meta.get("frequencies"),
+        meta.get("modal_masses"),
+        np.array(numbers),
+        {},
+        None,
+        src,
     )
 
 
@@ -131,13 +154,24 @@ def read_npz(path: Path) -> ModeSet:
     with z:
         missing = [k for k in ("node_ids", "coordinates", "shapes") if k not in z.files]
         if missing:
-            raise InputError(src, "", f"missing arrays {missing} (expected node_ids, "
-                             f"coordinates, shapes; found {z.files})")
+            raise InputError(
+                src,
+                "",
+                f"missing arrays {missing} (expected node_ids, "
+                f"coordinates, shapes; found {z.files})",
+            )
         get = {k: z[k] for k in z.files}
     sets = {k[4:]: v for k, v in get.items() if k.startswith("set_")}
     return ModeSet(
-        get["node_ids"], get["coordinates"], get["shapes"], get.get("frequencies_hz"),
-        get.get("modal_masses_kg"), get.get("mode_numbers"), sets, None, src,
+        get["node_ids"],
+        get["coordinates"],
+        get["shapes"],
+        get.get("frequencies_hz"),
+        get.get("modal_masses_kg"),
+        get.get("mode_numbers"),
+        sets,
+        None,
+        src,
     )
 
 
@@ -157,11 +191,15 @@ def write_csv_modes(path, node_ids, coordinates, shapes, frequencies=None, *, ro
             fh.write(f"{int(nid)}," + ",".join(f"{v:.17g}" for v in vals) + "\n")
 
 
-def write_npz_modes(path, node_ids, coordinates, shapes, frequencies=None, modal_masses=None,
-                    node_sets=None):
+def write_npz_modes(
+    path, node_ids, coordinates, shapes, frequencies=None, modal_masses=None, node_sets=None
+):
     """Write the NPZ layout read by :func:`read_npz`."""
-    arrays = {"node_ids": np.asarray(node_ids, int), "coordinates": np.asarray(coordinates),
-              "shapes": np.asarray(shapes)}
+    arrays = {
+        "node_ids": np.asarray(node_ids, int),
+        "coordinates": np.asarray(coordinates),
+        "shapes": np.asarray(shapes),
+    }
     if frequencies is not None:
         arrays["frequencies_hz"] = np.asarray(frequencies, float)
     if modal_masses is not None:

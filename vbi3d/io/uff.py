@@ -25,7 +25,9 @@ def _pyuff():
     try:
         import pyuff
     except ImportError as exc:  # pragma: no cover - pyuff is a dependency
-        raise ImportError("reading or writing universal files needs pyuff: pip install pyuff") from exc
+        raise ImportError(
+            "reading or writing universal files needs pyuff: pip install pyuff"
+        ) from exc
     return pyuff
 
 
@@ -44,12 +46,17 @@ def read_uff(path: Path) -> ModeSet:
     modes = [s for s in sets if s.get("type") == 55 and s.get("analysis_type") == 2]
     if not node_sets:
         types = sorted({s.get("type") for s in sets})
-        raise InputError(src, "", f"no node coordinates: expected dataset 2411 or 15 "
-                         f"(datasets here: {types})")
+        raise InputError(
+            src, "", f"no node coordinates: expected dataset 2411 or 15 (datasets here: {types})"
+        )
     if not modes:
         types = sorted({s.get("type") for s in sets})
-        raise InputError(src, "", f"no mode shapes: expected dataset 55 with analysis type 2 "
-                         f"(normal mode) (datasets here: {types})")
+        raise InputError(
+            src,
+            "",
+            f"no mode shapes: expected dataset 55 with analysis type 2 "
+            f"(normal mode) (datasets here: {types})",
+        )
     ids = np.concatenate([np.asarray(s["node_nums"], dtype=int) for s in node_sets])
     xyz = np.column_stack(
         [np.concatenate([np.asarray(s[c], dtype=float) for s in node_sets]) for c in "xyz"]
@@ -68,9 +75,13 @@ def read_uff(path: Path) -> ModeSet:
         pos = np.clip(np.searchsorted(ids[order], nodes), 0, len(ids) - 1)
         bad = ids[order][pos] != nodes
         if np.any(bad):
-            raise InputError(src, "", f"dataset 55 mode {s.get('mode_n', j + 1)}: nodes "
-                             f"{', '.join(map(str, nodes[bad][:10]))} have no coordinates "
-                             "in dataset 2411/15")
+            raise InputError(
+                src,
+                "",
+                f"dataset 55 mode {s.get('mode_n', j + 1)}: nodes "
+                f"{', '.join(map(str, nodes[bad][:10]))} have no coordinates "
+                "in dataset 2411/15",
+            )
         idx = order[pos]
         for c in range(ncomp):
             shapes[idx, c, j] = np.real(np.asarray(s[f"r{c + 1}"], dtype=float))

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_vtu", "write_uff", "write_csv", "write_npz", "write_modes", "frame_nodal_modes"]
+__all__ = ["frame_nodal_modes", "write_csv", "write_modes", "write_npz", "write_uff", "write_vtu"]
 
 
 def frame_nodal_modes(frame, modes):
@@ -32,8 +32,10 @@ def frame_nodal_modes(frame, modes):
     if shapes is None:
         shapes = getattr(modes, "shapes", None)
     if shapes is None:
-        raise ValueError("these modes carry no nodal shapes (only a ModalBridge made from a "
-                         "frame, or FrameModes, can be written)")
+        raise ValueError(
+            "these modes carry no nodal shapes (only a ModalBridge made from a "
+            "frame, or FrameModes, can be written)"
+        )
     shapes = np.asarray(shapes, dtype=float)
     n = len(frame.x)
     if shapes.shape[0] != 6 * n:
@@ -76,8 +78,9 @@ def _add_vtu_field_data(path: Path, fields: dict) -> None:
     tag = "<UnstructuredGrid>"
     if tag not in text:  # pragma: no cover - meshio's layout changed
         raise RuntimeError(f"{path}: cannot place field data (no {tag})")
-    path.write_text(text.replace(tag, f"{tag}\n<FieldData>\n{arrays}</FieldData>", 1),
-                    encoding="ascii")
+    path.write_text(
+        text.replace(tag, f"{tag}\n<FieldData>\n{arrays}</FieldData>", 1), encoding="ascii"
+    )
 
 
 def write_uff(path, frame, modes) -> Path:
@@ -107,8 +110,13 @@ def write_npz(path, frame, modes) -> Path:
     return Path(path)
 
 
-WRITERS = {".vtu": write_vtu, ".uff": write_uff, ".unv": write_uff, ".csv": write_csv,
-           ".npz": write_npz}
+WRITERS = {
+    ".vtu": write_vtu,
+    ".uff": write_uff,
+    ".unv": write_uff,
+    ".csv": write_csv,
+    ".npz": write_npz,
+}
 
 
 def write_modes(path, frame, modes) -> Path:
