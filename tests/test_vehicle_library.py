@@ -1,0 +1,103 @@
+"""Bundled model files, parameter overrides, errors and the ``vbi3d models`` command."""
+
+import json
+
+import numpy as np
+import pytest
+
+from vbi3d.cli import main
+from vbi3d.config import InputError
+from vbi3d.units import G
+from vbi3d.vehicle import list_models, load_train, load_vehicle
+from vbi3d.vehicle.templates import hertz_stiffness
+
+MODELS = list_models()
+ALL = [("vehicles", n) for n in MODELS["vehicles"]] + [("trains", n) for n in MODELS["trains"]]
+
+
+@pytest.mark.parametrize(("kind", "name"), ALL)
+def test_every_bundled_model_is_in_equilibrium(kind, name):
+    """Every bundled model builds in 3D and 2D; with the rails fixed its K_ff and M_ff are
+    positive definite (all natural frequencies > 0) and the static axle loads sum to the
+    weight (relative 1e-9: one linear solve).  The 2D model carries the same axle loads."""
+    t3 = load_train(name, dimension="3d")
+    t2 = load_train(name, dimension="2d")
+    for t in (t3, t2):
+        assert t.static_axle_loads().sum() == pytest.approx(t.mass * G, rel=1e-9)
+        for u in t.units:
+            f = u.natural_frequencies()
+            assert np.all(f > 0.0)
+            assert u.n_rail == (4 if t.dimension == "3d" else 1) * u.n_axles
+    np.testing.assert_allclose(t2.static_axle_loads(), t3.static_axle_loads(), rtol=1e-9)
+    np.testing.assert_allclose(t2.axle_positions, t3.axle_positions, rtol=0, atol=1e-12)
+
+
+# EN 1991-2 Annex D: (axles, length between buffers [m], sum of axle loads [kN]),
+# standards.md sec. 2.1 [K] / sec. 2.2 layouts [V]
+FATIGUE = {1: (54, 262.10, 6630), 2: (44, 281.10, 5300), 3: (60, 385.52, 9400),
+           4: (30, 237.60, 5100), 5: (96, 270.30, 21600)}
+
+
+@pytest.mark.parametrize("typ", list(FATIGUE))
+def test_fatigue_trains(typ):
+    n, L, Q = FATIGUE[typ]
+    t = load_train(f"en-fatigue-type{typ}")
+    assert t.n_axles == n
+    assert t.length == pytest.approx(L, abs=1e-9)
+    assert t.static_axle_loads().sum() == pytest.approx(Q * 1e3, rel=1e-12)
+
+
+def test_car27_contacts_are_linearised_hertz():
+    """car27 contact springs: k = 3/(2 Gc) P0^(1/3), Gc = 4.57e-8 R^-0.149 (Zhai [K]) at the
+    static wheel load P0; lateral = vertical (assumed); 8 vertical one-sided, 8 lateral."""
+    v = load_vehicle("ktx-power-car")
+    P0 = v.static_axle_loads()[0] / 2
+    kz = 1.5 / (4.57e-8 * 0.46**-0.149) * P0 ** (1 / 3)
+    assert hertz_stiffness(P0, 0.46) == pytest.approx(kz, rel=1e-12)
+    vert = [c for c in v.contacts if c.direction == "z"]
+    lat = [c for c in v.contacts if c.direction == "y"]
+    assert len(vert) == len(lat) == 8
+    assert all(c.one_sided for c in vert) and not any(c.one_sided for c in lat)
+    for c in v.contacts:
+        assert c.k == pytest.approx(kz, rel=1e-9)
+    # static compression of each vertical contact spring carries the wheel load
+    u = v.static_state()
+    for c in vert:
+        assert -c.k * (c.w @ u) == pytest.approx(P0, rel=1e-9)
+
+
+def test_parameter_override_and_errors():
+    t = load_train("ice3-motor-car", parameters={"body_mass_kg": 50000.0})
+    assert t.mass == pytest.approx(50000.0 + 2 * 4400.0 + 4 * 2400.0)
+    with pytest.raises(InputError, match="body_mass_kgg"):
+        load_train("ice3-motor-car", parameters={"body_mass_kgg": 1.0})
+    with pytest.raises(InputError, match="must be positive"):
+        load_train("ice3-motor-car", parameters={"body_mass_kg": -1.0})
+    with pytest.raises(InputError, match=r"no model \"ice-3\".*known: .*ice3-8car"):
+        load_train("ice-3")
+    # names: case and _ / - do not matter
+    assert load_train("ICE3_8car").n_axles == 32
+
+
+def test_unknown_key_in_file(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('template = "sprung_mass"\n[parameters]\nmass_kg = 1.0\n'
+                 'stiffness_N_m = 1.0\nspeed_kph = 3.0\n')
+    with pytest.raises(InputError, match=r'bad.toml.*"speed_kph": unknown key'):
+        load_train(f)
+
+
+def test_cli_models_show_json(capsys):
+    assert main(["models", "show", "etr500y-passenger-car", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("n_dofs", "mass_kg", "axle_positions_m", "static_axle_loads_N",
+                "frequencies_hz"):
+        assert key in data
+    assert data["n_dofs"] == 15
+    assert len(data["static_axle_loads_N"]) == 4
+    assert sum(data["static_axle_loads_N"]) == pytest.approx(data["mass_kg"] * G, rel=1e-9)
+    assert main(["models"]) == 0
+    out = capsys.readouterr().out
+    assert "hslm-a1" in out and "ktx" in out
+    assert main(["models", "show", "hslm-a4"]) == 0
+    assert main(["models", "show", "no-such-train"]) == 2
