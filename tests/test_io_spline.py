@@ -131,16 +131,39 @@ def test_uff_dataset_15_three_dof(tmp_path):
     phi = built.nodal_shapes.reshape(n, 6, -1)
     ids = np.arange(1, n + 1)
     uff = pyuff.UFF(str(tmp_path / "m.uff"))
-    sets = [pyuff.prepare_15(node_nums=ids, def_cs=np.zeros(n, int), disp_cs=np.zeros(n, int),
-                             color=np.ones(n, int), x=frame.x, y=np.zeros(n), z=np.zeros(n))]
+    sets = [
+        pyuff.prepare_15(
+            node_nums=ids,
+            def_cs=np.zeros(n, int),
+            disp_cs=np.zeros(n, int),
+            color=np.ones(n, int),
+            x=frame.x,
+            y=np.zeros(n),
+            z=np.zeros(n),
+        )
+    ]
     mj = 4.0
     for j in range(3):
-        sets.append(pyuff.prepare_55(
-            model_type=1, analysis_type=2, data_ch=2, spec_data_type=8, data_type=2,
-            n_data_per_node=3, node_nums=ids, load_case=1, mode_n=j + 1,
-            freq=float(built.frequencies[j]), modal_m=mj, modal_damp_vis=0.0,
-            modal_damp_his=0.0, r1=phi[:, 0, j] * 2, r2=phi[:, 1, j] * 2, r3=phi[:, 2, j] * 2,
-        ))
+        sets.append(
+            pyuff.prepare_55(
+                model_type=1,
+                analysis_type=2,
+                data_ch=2,
+                spec_data_type=8,
+                data_type=2,
+                n_data_per_node=3,
+                node_nums=ids,
+                load_case=1,
+                mode_n=j + 1,
+                freq=float(built.frequencies[j]),
+                modal_m=mj,
+                modal_damp_vis=0.0,
+                modal_damp_his=0.0,
+                r1=phi[:, 0, j] * 2,
+                r2=phi[:, 1, j] * 2,
+                r3=phi[:, 2, j] * 2,
+            )
+        )
     uff.write_sets(sets, mode="add")
     modes = read_modes(tmp_path / "m.uff")
     assert not modes.has_rotations

@@ -207,9 +207,7 @@ def modal_bridge_from_table(table: Table, *, damping=0.0) -> ModalBridge:
     """
     t = table
     path = t.path_("file")
-    fmt = t.any("format", None)
-    if fmt is not None and not isinstance(fmt, str):
-        raise t.error("format", "expected a format name such as 'vtu', 'uff', 'csv', 'npz'")
+    fmt = t.str("format", None)
     if not path.is_file():
         raise t.error("file", f"mode file not found: {path}")
     try:
