@@ -341,3 +341,30 @@ def test_error_file_contents(tmp_path):
         read_modes(tmp_path / "e.unv")
     with pytest.raises(InputError, match="mode file not found"):
         read_modes(tmp_path / "none.vtu")
+
+
+def test_bridge_table_with_source_modes(tmp_path):
+    """The [bridge] table with source = "modes" (vbi3d.bridge.config) goes through this table."""
+    from vbi3d.bridge.config import bridge_from_table
+
+    frame, built = frame_and_modes()
+    write_uff(tmp_path / "deck.uff", frame, built)
+    path = tmp_path / "scenario.toml"
+    path.write_text(
+        textwrap.dedent("""
+        [bridge]
+        source = "modes"
+        damping_ratio = 0.02
+        [bridge.modes]
+        file = "deck.uff"
+        [bridge.modes.axis]
+        polyline_m = [[0.0, 0.0, 0.0], [45.0, 0.0, 0.0]]
+        [bridge.modes.mass_check]
+        mass_kg_per_m = 2.0e4
+        polar_mass_kgm2_per_m = 3.0e5
+        """)
+    )
+    bridge = bridge_from_table(Table(load_toml(path)["bridge"], source=str(path), path="bridge"))
+    np.testing.assert_allclose(bridge.frequencies, built.frequencies, rtol=5e-6)
+    np.testing.assert_array_equal(bridge.damping, 0.02)
+    assert bridge.types == built.types

@@ -27,6 +27,7 @@ from vbi3d.config import InputError
 __all__ = [
     "COMPONENTS",
     "READERS",
+    "modal_bridge_from_table",
     "ModeSet",
     "read_modes",
     "reader_for",
@@ -290,3 +291,14 @@ def _ranges(numbers) -> str:
         if k is not None:
             start = prev = k
     return ", ".join(out)
+
+
+def modal_bridge_from_table(table, *, damping=0.0):
+    """The ModalBridge of a ``[bridge.modes]`` table.
+
+    See :func:`vbi3d.io.bridge.modal_bridge_from_table` (re-exported here, where the bridge
+    package looks for it).
+    """
+    from vbi3d.io.bridge import modal_bridge_from_table as build
+
+    return build(table, damping=damping)
