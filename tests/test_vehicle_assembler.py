@@ -91,7 +91,7 @@ def test_mass_and_stiffness_properties(template):
 
 def _rigid_motion(m, U):
     """Generalised coordinates of a rigid motion U = (ux, uy, uz, rx, ry, rz) of the whole
-    vehicle about the origin of its frame (rails at axle-centre level, contact points +-b0)."""
+    vehicle about the origin of its frame (rails at axle-centre level, contacts at y = +-b0)."""
     q = np.zeros(m.n_dofs + m.n_rail)
     u, th = np.array(U[:3]), np.array(U[3:])
     comp = {"x": 0, "y": 1, "z": 2}
@@ -102,7 +102,7 @@ def _rigid_motion(m, U):
             q[i] = disp[comp[d]] if d in comp else th[["roll", "pitch", "yaw"].index(d)]
     for axle, xa in enumerate(m.front_x - m.axle_offsets):
         for side, s in (("left", 1.0), ("right", -1.0)):
-            disp = u + np.cross(th, np.array([xa, s * 0.75, 0.0]))
+            disp = u + np.cross(th, np.array([xa, s * m.b0[axle], 0.0]))
             for d in ("z", "y"):
                 q[m.rail_index(axle, side, d)] = disp[comp[d]]
     return q
@@ -118,7 +118,7 @@ def test_rigid_modes_wheels_free_car27():
     per bogie, pitch and yaw of bogie + wheelsets relative to the body (the secondary springs sit
     at the bogie centre, so they do not resist bogie pitch or yaw): 5 + 2 x 2 = 9.  With the
     contact springs K_ff is positive definite."""
-    m = build_vehicle("car27", dict(ETR, b0_m=0.75))
+    m = build_vehicle("car27", ETR)
     n = m.n_dofs
     K = dense(m.K)
     Kfree = K.copy()
@@ -139,7 +139,7 @@ def test_rigid_modes_rails_free_car15():
     null space of the full K; the null space is 5 rigid modes + bogie pitch and yaw with their
     wheelsets and rails (2 per bogie, see the car27 test) + one gauge input (yL - yR) per axle,
     which moves nothing because the wheelset follows (yL + yR)/2."""
-    m = build_vehicle("car15", dict(ETR, b0_m=0.75))
+    m = build_vehicle("car15", ETR)
     K = dense(m.K)
     ev = np.linalg.eigvalsh(K)
     assert np.sum(np.abs(ev) < 1e-9 * ev.max()) == 5 + 4 + m.n_axles

@@ -204,6 +204,9 @@ class VehicleModel:
         Distance of each axle behind the front of the vehicle [m].
     length : float
         Length of the vehicle (front to rear) [m].
+    b0 : numpy.ndarray
+        Half the lateral distance between the left and right contact points of each axle [m]
+        (the left rail input acts at y = +b0, the right one at y = -b0).
     bodies : tuple of Body
     elements : tuple of Element
     template : str
@@ -221,6 +224,7 @@ class VehicleModel:
     contacts: tuple[Contact, ...]
     axle_offsets: np.ndarray
     length: float
+    b0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     bodies: tuple[Body, ...] = ()
     elements: tuple[Element, ...] = ()
     template: str = ""
@@ -419,6 +423,7 @@ class Assembly:
         self.dimension = dimension
         self.bodies: dict[str, Body] = {}
         self.axles: list[float] = []
+        self.b0: list[float] = []
         self.elements: list[Element] = []
         self.contacts: list[tuple[Element, int, str, bool]] = []
         self.loads: list[tuple[Point, str, float]] = []
@@ -440,9 +445,11 @@ class Assembly:
         self.bodies[name] = body
         return body
 
-    def add_axle(self, x: float) -> int:
-        """Register an axle at longitudinal position ``x`` [m]; returns its 0-based index."""
+    def add_axle(self, x: float, b0: float = 0.75) -> int:
+        """Register an axle at longitudinal position ``x`` [m] whose wheel-rail contact points
+        are at y = +-b0 [m]; returns its 0-based index."""
         self.axles.append(float(x))
+        self.b0.append(float(b0))
         return len(self.axles) - 1
 
     def add_wheelset(self, name: str, *, x: float, mass: float, roll_inertia: float = 0.0,
@@ -453,7 +460,7 @@ class Assembly:
         With ``follow_rail`` it moves with the rail (no DOFs); otherwise it has ``dofs`` and
         must be connected to the rail by :meth:`contact` springs.
         """
-        axle = self.add_axle(x)
+        axle = self.add_axle(x, b0)
         if follow_rail:
             body = Body(name, float(mass), (float(roll_inertia), 0.0, 0.0), (float(x), 0.0, 0.0),
                         (), axle, True, float(b0))
@@ -592,6 +599,7 @@ class Assembly:
             contacts=contacts,
             axle_offsets=float(front_x) - np.asarray(self.axles, dtype=float),
             length=float(length),
+            b0=np.asarray(self.b0, dtype=float),
             bodies=tuple(self.bodies.values()),
             elements=tuple(kept),
             template=template,

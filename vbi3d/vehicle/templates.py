@@ -127,7 +127,7 @@ def _moving_load(p: MovingLoad, dimension: str, name: str) -> VehicleModel:
                          f"{len(p.axle_offsets_m)} axle offsets")
     asm = Assembly(dimension)
     for P, off in zip(p.axle_loads_N, p.axle_offsets_m, strict=True):
-        axle = asm.add_axle(-off)
+        axle = asm.add_axle(-off, p.b0_m)
         for side in ("left", "right"):  # in 2D both halves land on axleK.z
             asm.point_load(asm.rail_point(axle, side), "z", -0.5 * P)
     length = p.length_m or (max(p.axle_offsets_m) if p.axle_offsets_m else 0.0)
