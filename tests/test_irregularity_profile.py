@@ -63,6 +63,13 @@ def test_table_matches_exact(make):
         np.testing.assert_allclose(b, a, atol=1e-4 * np.abs(a).max(), err_msg=c)
         a, b = getattr(s0, c), getattr(s1, c)
         np.testing.assert_allclose(b, a, atol=2e-3 * np.abs(a).max(), err_msg=c)
+    # the fused four-column table and the per-component tables agree
+    x = X[X > -20.0]  # past the run-in: no taper
+    for i, c in enumerate(COMPONENTS):
+        single = getattr(fast, c)(x)
+        fused = fast.stacked(x)
+        np.testing.assert_allclose(fused[0][:, i], single[0], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(fused[1][:, i], single[1], rtol=1e-12, atol=1e-15)
 
 
 def test_horner_path_equals_cosine_sum():

@@ -62,19 +62,21 @@ def test_welch_psd_matches_target(name, kw):
     """
     spectrum = get_spectrum(name, **kw)
     lam_min, lam_max = spectrum.band_m
+    est = {c: [] for c in COMPONENTS}
+    for seed in range(8):
+        irr = Irregularity.from_psd(name, **kw, x_start=0.0, x_end=1000.0, seed=seed,
+                                    run_in=0.0)
+        table = irr.sampled(dx=lam_min / 8).stacked  # one period, exact at the nodes
+        f, s = signal.welch(table.values, fs=1.0 / table.h, nperseg=table.values.shape[0] // 8,
+                            axis=0)
+        for i, c in enumerate(COMPONENTS):
+            est[c].append(s[:, i])
+    omega = 2 * math.pi * f[1:]
+    band = (omega > 2 * (2 * math.pi / lam_max)) & (omega < 2 * math.pi / lam_min / 1.5)
+    octave = np.floor(3 * np.log2(omega[band] / omega[band][0]))
     for c in COMPONENTS:
-        est = []
-        for seed in range(8):
-            irr = Irregularity.from_psd(name, **kw, x_start=0.0, x_end=1000.0, seed=seed,
-                                        run_in=0.0)
-            table = getattr(irr.sampled(dx=lam_min / 8), c)
-            f, s = signal.welch(table.values, fs=1.0 / table.h, nperseg=table.values.size // 8)
-            est.append(s)
-        omega = 2 * math.pi * f[1:]
-        g = np.mean(est, axis=0)[1:] / (2 * math.pi)  # per cycle/m -> per rad/m
-        band = (omega > 2 * (2 * math.pi / lam_max)) & (omega < 2 * math.pi / lam_min / 1.5)
+        g = np.mean(est[c], axis=0)[1:] / (2 * math.pi)  # per cycle/m -> per rad/m
         ratio = g[band] / spectrum.psd(c, omega[band])
-        octave = np.floor(3 * np.log2(omega[band] / omega[band][0]))
         for b in np.unique(octave):
             assert ratio[octave == b].mean() == pytest.approx(1.0, abs=0.15), (c, b)
 

@@ -161,7 +161,8 @@ class HermiteTable:
     x0, h : float
         First node and step [m].
     values, slopes : ndarray
-        r and dr/dx at the nodes.
+        r and dr/dx at the nodes, shape (M,) or (M, k) for k profiles on one grid (then the
+        results have shape x.shape + (k,)).
     period : bool
         If true the table holds one period (node M is node 0 again) and is valid for every x.
     outside : Profile or None
@@ -175,38 +176,53 @@ class HermiteTable:
     period: bool = False
     outside: Profile | None = None
 
+    def __post_init__(self):
+        y = np.asarray(self.values, dtype=float)
+        d = np.asarray(self.slopes, dtype=float)
+        if y.shape != d.shape or y.shape[0] < 2:
+            raise ValueError(f"values and slopes need one shape with >= 2 nodes: "
+                             f"{y.shape}, {d.shape}")
+        if self.period:  # node M is node 0 again
+            y1, d1 = np.roll(y, -1, axis=0), np.roll(d, -1, axis=0)
+            y0, d0 = y, d
+        else:
+            y0, y1, d0, d1 = y[:-1], y[1:], d[:-1], d[1:]
+        m0, m1 = self.h * d0, self.h * d1
+        # cubic per interval in t = (x - x_j)/h, coefficients on the last axis
+        coef = np.stack([y0, m0, 3 * (y1 - y0) - 2 * m0 - m1, 2 * (y0 - y1) + m0 + m1], axis=-1)
+        object.__setattr__(self, "values", y)
+        object.__setattr__(self, "slopes", d)
+        object.__setattr__(self, "_coef", np.ascontiguousarray(coef))
+
     @property
     def max_wavenumber(self) -> float:
         return math.pi / self.h  # what the grid can represent; used only to pick plot steps
 
     def __call__(self, x):
         x = np.asarray(x, dtype=float)
-        m = self.values.size
+        coef = self._coef
+        n = coef.shape[0]  # number of intervals
         s = (x - self.x0) / self.h
+        j = np.floor(s)
+        t = s - j
+        j = j.astype(np.int64)
+        inside = None
         if self.period:
-            j = np.floor(s)
-            t = s - j
-            j = j.astype(np.int64) % m
-            j1 = (j + 1) % m
-            inside = None
+            j %= n
         else:
-            inside = (s >= 0.0) & (s <= m - 1)
-            sc = np.clip(s, 0.0, m - 1)
-            j = np.minimum(np.floor(sc).astype(np.int64), m - 2)
-            t = sc - j
-            j1 = j + 1
-        y0, y1 = self.values[j], self.values[j1]
-        m0, m1 = self.slopes[j] * self.h, self.slopes[j1] * self.h
-        t2 = t * t
-        t3 = t2 * t
-        val = (2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + t) * m0 \
-            + (-2 * t3 + 3 * t2) * y1 + (t3 - t2) * m1
-        dval = ((6 * t2 - 6 * t) * (y0 - y1) + (3 * t2 - 4 * t + 1) * m0
-                + (3 * t2 - 2 * t) * m1) / self.h
+            inside = (j >= 0) & (j < n) | (s == n)
+            j = np.clip(j, 0, n - 1)
+            t = s - j  # t = 1 at the last node
+        c = coef[j]
+        if coef.ndim > 2:  # stacked columns
+            t = t[..., None]
+        c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+        val = c0 + t * (c1 + t * (c2 + t * c3))
+        dval = (c1 + t * (2.0 * c2 + 3.0 * t * c3)) / self.h
         if inside is not None and not inside.all():
             if self.outside is None:
                 raise ValueError(
-                    f"x outside the tabulated range [{self.x0}, {self.x0 + (m - 1) * self.h}] m"
+                    f"x outside the tabulated range [{self.x0}, {self.x0 + n * self.h}] m"
                 )
             out = ~inside
             val[out], dval[out] = self.outside(x[out])
@@ -316,26 +332,44 @@ class Irregularity:
     taper: Taper = field(default_factory=lambda: Taper(-math.inf, math.inf))
     label: str = "no irregularity"
 
+    stacked: HermiteTable | None = field(default=None, repr=False)
+    """Set by :meth:`sampled`: the four component tables fused on one grid (columns in the
+    order of :data:`COMPONENTS`), so one evaluation serves all components."""
+
     # -- evaluation --------------------------------------------------------------------------
     def at(self, x) -> tuple[RailGeometry, RailGeometry]:
         """Values [m] and slopes d/dx [-] at the positions ``x`` [m] (any shape)."""
-        x = np.asarray(x, dtype=float)
-        w, dw = self.taper(x)
-        vals, slopes = [], []
-        for name in COMPONENTS:
-            r, dr = getattr(self, name)(x)
-            vals.append(w * r)
-            slopes.append(dw * r + w * dr)
-        return RailGeometry(*vals), RailGeometry(*slopes)
+        c, dc = self._components(x)
+        return RailGeometry(*np.moveaxis(c, -1, 0)), RailGeometry(*np.moveaxis(dc, -1, 0))
 
     def rails(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """Rail values and slopes, each of shape (4, *x.shape), in the order of :data:`RAILS`.
+        """Rail values [m] and slopes [-], each of shape (4, *x.shape), in the order of
+        :data:`RAILS` (z_left, z_right, y_left, y_right).
 
-        The fast path for the engine: pass all wheel positions of all steps at once, e.g.
-        ``x = x0[None, :] + v * t[:, None]``, before the time loop.
+        On a :meth:`sampled` irregularity this is the engine's fast path, either per time step
+        (all wheels at once) or for all steps at once before the time loop, e.g.
+        ``x = x0[None, :] + v * t[:, None]``.
         """
-        values, slopes = self.at(x)
-        return values.rails(), slopes.rails()
+        c, dc = self._components(x)
+        return np.moveaxis(c @ _TO_RAILS.T, -1, 0), np.moveaxis(dc @ _TO_RAILS.T, -1, 0)
+
+    def _components(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Tapered components and slopes, shape x.shape + (4,)."""
+        x = np.asarray(x, dtype=float)
+        if self.stacked is not None:
+            c, dc = self.stacked(x)
+        else:
+            pairs = [getattr(self, name)(x) for name in COMPONENTS]
+            c = np.stack([p[0] for p in pairs], axis=-1)
+            dc = np.stack([p[1] for p in pairs], axis=-1)
+        tp = self.taper
+        if x.size and x.min() >= tp.x_start + tp.run_in and (
+            tp.run_out <= 0.0 or x.max() <= tp.x_end - tp.run_out
+        ):
+            return c, dc  # w = 1, w' = 0 everywhere: skip the taper
+        w, dw = tp(x)
+        w, dw = w[..., None], dw[..., None]
+        return w * c, dw * c + w * dc
 
     @property
     def is_zero(self) -> bool:
@@ -373,7 +407,7 @@ class Irregularity:
             if isinstance(p, CosineSum):
                 p = _tabulate(p, dx, self.taper, max_points)
             profiles[name] = p
-        return replace(self, **profiles)
+        return replace(self, **profiles, stacked=_fuse(self, profiles))
 
     # -- constructors ------------------------------------------------------------------------
     @classmethod
@@ -460,7 +494,41 @@ class Irregularity:
         return build(fra_class, **kwargs)
 
 
-# -- helpers ---------------------------------------------------------------------------------
+# -- helpers -------------------------------------------------------------------------------
+_TO_RAILS = np.array([
+    [1.0, 0.0, 0.5, 0.0],   # z_left  = v + c/2
+    [1.0, 0.0, -0.5, 0.0],  # z_right = v - c/2
+    [0.0, 1.0, 0.0, 0.5],   # y_left  = a + g/2
+    [0.0, 1.0, 0.0, -0.5],  # y_right = a - g/2
+])
+
+
+@dataclass(frozen=True, eq=False)
+class _Stack:
+    """Exact evaluation of the four profiles, stacked on a trailing axis."""
+
+    profiles: tuple
+
+    def __call__(self, x):
+        pairs = [p(x) for p in self.profiles]
+        return (np.stack([p[0] for p in pairs], axis=-1),
+                np.stack([p[1] for p in pairs], axis=-1))
+
+
+def _fuse(irr: Irregularity, tables: dict) -> HermiteTable | None:
+    """One table with four columns if every non-zero profile is a table on the same grid."""
+    grids = {(t.x0, t.h, t.values.shape[0], t.period) for t in tables.values()
+             if isinstance(t, HermiteTable)}
+    if len(grids) != 1 or not all(isinstance(t, HermiteTable | Zero) for t in tables.values()):
+        return None
+    x0, h, m, period = grids.pop()
+    values, slopes = np.zeros((m, 4)), np.zeros((m, 4))
+    for i, name in enumerate(COMPONENTS):
+        t = tables[name]
+        if isinstance(t, HermiteTable):
+            values[:, i], slopes[:, i] = t.values, t.slopes
+    outside = None if period else _Stack(tuple(getattr(irr, n) for n in COMPONENTS))
+    return HermiteTable(x0, h, values, slopes, period=period, outside=outside)
 def _check_extent(x_start, x_end):
     if not (math.isfinite(x_start) and math.isfinite(x_end) and x_end > x_start):
         raise ValueError(f"need finite x_start < x_end, got {x_start}, {x_end} m")
