@@ -60,6 +60,8 @@ def test_car27_contacts_are_linearised_hertz():
     assert all(c.one_sided for c in vert) and not any(c.one_sided for c in lat)
     for c in v.contacts:
         assert c.k == pytest.approx(kz, rel=1e-9)
+        assert c.rail == f"axle{c.axle + 1}.{c.side}.{c.direction}"
+        assert c.w[v.index(c.rail)] == -1.0
     # static compression of each vertical contact spring carries the wheel load
     u = v.static_state()
     for c in vert:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -165,6 +166,8 @@ class Contact:
         is compression.  The spring force on the wheel is ``-k (w @ u) - c (w @ v)``.
     one_sided : bool
         True if the contact transmits compression only (vertical contact).
+    rail : str
+        Name of the rail input the spring acts on (``"axle1.left.z"``; ``"axle1.z"`` in 2D).
     """
 
     axle: int
@@ -174,6 +177,7 @@ class Contact:
     c: float
     w: np.ndarray
     one_sided: bool = True
+    rail: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -333,7 +337,12 @@ class VehicleModel:
 
     def modes(self) -> tuple[np.ndarray, np.ndarray]:
         """Natural frequencies [Hz] (ascending) and M-normalised mode shapes (columns over the
-        free DOFs), with the rails fixed."""
+        free DOFs), with the rails fixed.  Computed once per model (returns copies)."""
+        f, phi = self._eig
+        return f.copy(), phi.copy()
+
+    @cached_property
+    def _eig(self) -> tuple[np.ndarray, np.ndarray]:
         n = self.n_dofs
         if n == 0:
             return np.zeros(0), np.zeros((0, 0))
@@ -584,7 +593,8 @@ class Assembly:
             kept.append(el)
             rows[id(el)] = w
         contacts = tuple(
-            Contact(axle, side, el.direction, el.k, el.c, rows[id(el)], one_sided)
+            Contact(axle, side, el.direction, el.k, el.c, rows[id(el)], one_sided,
+                    next(iter(self._row(el.second, el.direction, kin))))
             for el, axle, side, one_sided in self.contacts if id(el) in rows
         )
         mass = sum(b.mass for b in self.bodies.values())
