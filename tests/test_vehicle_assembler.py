@@ -334,3 +334,22 @@ def test_assembly_2d_drops_lateral():
     m = asm.assemble(name="t", length=1.0, front_x=0.5)
     assert m.dof_names == ("b.z", "b.pitch")
     assert len(m.elements) == 1
+
+
+def test_axes_and_signs_of_point_rows():
+    """docs/architecture.md "Axes and signs": positive roll lifts the left side (z = +y rx),
+    positive pitch lowers the front (z = -x ry), positive yaw moves the front left (y = x rz).
+    Checked on the car body's point rows (exact coefficients)."""
+    m = build_vehicle("car15", ETR)
+    zc = 0.13 + 0.12 + 0.7
+    row = m.point_row("body", (2.0, 1.0, zc), "z")
+    assert row[m.index("body.z")] == 1.0
+    assert row[m.index("body.roll")] == pytest.approx(1.0)
+    assert row[m.index("body.pitch")] == pytest.approx(-2.0)
+    row = m.point_row("body", (2.0, 0.0, zc + 0.5), "y")
+    assert row[m.index("body.yaw")] == pytest.approx(2.0)
+    assert row[m.index("body.roll")] == pytest.approx(-0.5)  # y = -z rx above the CG
+    # rail-following wheelset: left rail up by 1 mm rolls it positively by 1 mm / (2 b0)
+    ws = m.point_row("ws1", (m.front_x - m.axle_offsets[0], m.b0[0], 0.0), "z")
+    assert ws[m.index("axle1.left.z")] == pytest.approx(1.0)
+    assert ws[m.index("axle1.right.z")] == pytest.approx(0.0, abs=1e-15)
