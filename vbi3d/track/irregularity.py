@@ -10,21 +10,25 @@ rail values
 at speed V sees the rail velocity V dr/dx.
 
 Profiles are sums of cosines r(x) = sum_k a_k cos(Omega_k x + phi_k), so slopes are analytic.
-Two evaluation paths (same interface):
+Two evaluation paths, same interface (:meth:`Irregularity.at`, :meth:`Irregularity.rails`):
 
-* exact: :meth:`Irregularity.at` / :meth:`Irregularity.rails` sum the cosines (vectorised,
-  chunked).  Use it to pre-evaluate every wheel at every step before the time loop
-  (x = x0 + V t is known in advance).
-* tabulated: :meth:`Irregularity.sampled` returns an :class:`Irregularity` whose profiles are
-  tables on a fine uniform grid, interpolated by cubic Hermite polynomials built from the analytic
-  slopes (error ~ (Omega h)^4/384 in value).  Random profiles are tabulated over one full period
-  by FFT, so the table is exact at its nodes and valid for every x.
+* exact: the cosine sums themselves (vectorised, chunked; a spectral sum of ~2000 terms is
+  evaluated by Horner's rule in z = exp(i dOmega x)).  For checks and short arrays.
+* tabulated, **the engine's fast path**: :meth:`Irregularity.sampled` returns an
+  :class:`Irregularity` whose profiles are tables on a fine uniform grid (default step: shortest
+  wavelength / 20), interpolated by cubic Hermite polynomials built from the analytic slopes
+  (value error ~ (Omega h)^4/384, below 1e-4 of the amplitude).  The four components share one
+  fused table, so one call gives all rails of all wheels.  Random profiles are tabulated over
+  their full period by FFT (exact at the nodes, valid for every x); semi-periodic ones over
+  [x_start, x_end], with exact evaluation outside.  Evaluate per time step (all wheels), or
+  pre-evaluate every step before the loop: x = x0 + V t is known in advance.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
@@ -182,6 +186,13 @@ class HermiteTable:
         if y.shape != d.shape or y.shape[0] < 2:
             raise ValueError(f"values and slopes need one shape with >= 2 nodes: "
                              f"{y.shape}, {d.shape}")
+        object.__setattr__(self, "values", y)
+        object.__setattr__(self, "slopes", d)
+
+    @cached_property
+    def _coef(self) -> np.ndarray:
+        """Cubic coefficients per interval in t = (x - x_j)/h (last axis), built on first use."""
+        y, d = self.values, self.slopes
         if self.period:  # node M is node 0 again
             y1, d1 = np.roll(y, -1, axis=0), np.roll(d, -1, axis=0)
             y0, d0 = y, d
@@ -190,9 +201,7 @@ class HermiteTable:
         m0, m1 = self.h * d0, self.h * d1
         # cubic per interval in t = (x - x_j)/h, coefficients on the last axis
         coef = np.stack([y0, m0, 3 * (y1 - y0) - 2 * m0 - m1, 2 * (y0 - y1) + m0 + m1], axis=-1)
-        object.__setattr__(self, "values", y)
-        object.__setattr__(self, "slopes", d)
-        object.__setattr__(self, "_coef", np.ascontiguousarray(coef))
+        return np.ascontiguousarray(coef)
 
     @property
     def max_wavenumber(self) -> float:
