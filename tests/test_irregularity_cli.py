@@ -58,6 +58,9 @@ def test_cli_extent_from_table_and_errors(tmp_path, capsys):
     s.write_text('[irregularity]\nkind = "german-low"\n')
     assert main(["track", str(s), "--no-plot"]) == 2
     assert 'key "x_start_m"' in capsys.readouterr().err
+    s.write_text('[irregularity]\nkind = "none"\nx_start_m = 0.0\nx_end_m = 5.0\n')
+    assert main(["track", str(s), "--no-plot", "--csv", str(tmp_path / "n.csv")]) == 0
+    assert not np.loadtxt(tmp_path / "n.csv", delimiter=",", skiprows=1)[:, 1:].any()
     s.write_text('[irregularity]\nkind = "none"\nx_start_m = 0.0\nx_end_m = 5.0\nsed = 1\n')
     assert main(["track", str(s), "--no-plot"]) == 2
     assert 'key "sed": unknown key' in capsys.readouterr().err

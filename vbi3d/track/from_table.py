@@ -97,7 +97,7 @@ def irregularity_from_table(
 
 @register_kind("none")
 def _read_none(table: Table, common: dict) -> Irregularity:
-    return Irregularity.none()
+    return Irregularity.none(common["x_start"], common["x_end"])
 
 
 def _read_spectral(table: Table, common: dict, kind: str) -> Irregularity:

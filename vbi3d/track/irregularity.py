@@ -420,9 +420,9 @@ class Irregularity:
 
     # -- constructors ------------------------------------------------------------------------
     @classmethod
-    def none(cls) -> Irregularity:
-        """A perfect track: all components zero."""
-        return cls()
+    def none(cls, x_start: float = -math.inf, x_end: float = math.inf) -> Irregularity:
+        """A perfect track: all components zero (the extent [m] only labels plots)."""
+        return cls(taper=Taper(float(x_start), float(x_end)))
 
     @classmethod
     def from_psd(
