@@ -12,3 +12,17 @@ All quantities are SI (see :mod:`vbi3d.units`).
 """
 
 __version__ = "0.1.0"
+
+
+def run(scenario, **kwargs):
+    """Run a scenario (path, dict or Scenario); see :func:`vbi3d.solve.run.run`."""
+    from vbi3d.solve.run import run as _run
+
+    return _run(scenario, **kwargs)
+
+
+def load(path):
+    """Read a results file; see :func:`vbi3d.solve.result.load`."""
+    from vbi3d.solve.result import load as _load
+
+    return _load(path)

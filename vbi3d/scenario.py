@@ -1,0 +1,245 @@
+"""Scenario files: bridge, tracks, trains, irregularity, analysis and output in one TOML file.
+
+Every key is documented in ``docs/scenario.md``.  The whole file is read and checked before any
+computation: an unknown key, a wrong type, a negative mass, a train model that does not exist or
+an output section off the bridge is refused with one message naming the file and the key.
+
+>>> sc = Scenario.from_file("examples/double_track_viaduct.toml")     # doctest: +SKIP
+>>> faster = sc.with_speed(300.0)                                     # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from vbi3d.config import InputError, Table, load_toml
+from vbi3d.solve.system import Analysis, TrackSetup, TrainRun
+from vbi3d.units import kmh_to_ms
+
+__all__ = ["Scenario", "Output"]
+
+
+@dataclass(frozen=True)
+class Output:
+    """What to keep.
+
+    Attributes
+    ----------
+    sections : tuple of float
+        x of the deck sections whose time histories are written [m].
+    section_names : tuple of str
+    """
+
+    sections: tuple = ()
+    section_names: tuple = ()
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A parsed, validated scenario. Variations are copies (:meth:`with_speed`)."""
+
+    bridge: object
+    tracks: tuple
+    runs: tuple
+    analysis: Analysis
+    output: Output
+    source: str = "<dict>"
+    data: dict = field(default_factory=dict, repr=False, compare=False)
+
+    # -- construction ------------------------------------------------------------------------
+    @classmethod
+    def from_file(cls, path: str | Path) -> Scenario:
+        return cls.from_dict(load_toml(path), source=str(path))
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "<dict>", *, bridge=None) -> Scenario:
+        """Parse a scenario; ``bridge`` (a ModalBridge) skips building the bridge again."""
+        root = Table(copy.deepcopy(data), source, "")
+        return _parse(root, data, bridge)
+
+    @classmethod
+    def load(cls, scenario) -> Scenario:
+        """A Scenario from a path, a dict or a Scenario."""
+        if isinstance(scenario, Scenario):
+            return scenario
+        if isinstance(scenario, dict):
+            return cls.from_dict(scenario)
+        return cls.from_file(scenario)
+
+    # -- variations --------------------------------------------------------------------------
+    def with_speed(self, speed_kmh: float, train: int | None = None) -> Scenario:
+        """The same scenario with every train (or train number ``train``) at ``speed_kmh``."""
+        runs = tuple(
+            replace(r, speed=kmh_to_ms(speed_kmh)) if train in (None, i) else r
+            for i, r in enumerate(self.runs)
+        )
+        return replace(self, runs=runs)
+
+    def with_analysis(self, **changes) -> Scenario:
+        return replace(self, analysis=replace(self.analysis, **changes))
+
+
+ANALYSIS_KEYS = {
+    # key: (attribute, kind, options)
+    "interaction": ("interaction", "choice", ("vbi", "moving-load")),
+    "dimension": ("dimension", "choice", ("3d", "2d")),
+    "coupling": ("coupling", "choice", ("iterative", "direct")),
+}
+
+
+def _parse(root: Table, data: dict, bridge) -> Scenario:
+    from vbi3d.bridge.config import bridge_from_table
+
+    source = root.source
+    a = root.table("analysis", {})
+    analysis = Analysis(
+        interaction=a.str("interaction", "vbi", choices=("vbi", "moving-load")),
+        dimension=a.str("dimension", "3d", choices=("3d", "2d")),
+        dt=a.float("dt_s", None, positive=True),
+        free_vibration=a.float("free_vibration_s", 1.0, nonnegative=True),
+        approach=a.float("approach_m", 10.0, nonnegative=True),
+        beta=a.float("newmark_beta", 0.25, positive=True),
+        gamma=a.float("newmark_gamma", 0.5, minimum=0.5),
+        coupling=a.str("coupling", "iterative", choices=("iterative", "direct")),
+        tolerance=a.float("tolerance", 1e-8, positive=True),
+        max_iterations=a.int("max_iterations", 50, minimum=2),
+        steps_per_period=a.int("steps_per_period", 20, minimum=2),
+    )
+    a.finish()
+
+    if bridge is None:
+        bridge = bridge_from_table(root.table("bridge"))
+    else:
+        root.any("bridge", None)
+    if analysis.dimension == "2d":
+        # vertical plane: bending modes only (imported modes of unknown type are kept)
+        keep = np.array([t in ("vertical", "unknown") for t in bridge.types], dtype=bool)
+        if not keep.any():
+            raise root.error("analysis", 'dimension = "2d" but the bridge has no vertical mode')
+        bridge = bridge.select(keep)
+    x0, x1 = bridge.x_range
+
+    tracks = _tracks(root, bridge, x0, x1)
+    runs = _trains(root, tracks, analysis)
+
+    out = root.table("output", {})
+    sections = out.floats("sections_m", [0.5 * (x0 + x1)])
+    for i, x in enumerate(sections):
+        if not (x0 - 1e-9 <= x <= x1 + 1e-9):
+            raise out.error("sections_m", f"item {i}: x = {x} m is off the bridge "
+                                          f"(deck from {x0} to {x1} m)")
+    names = out.strs("section_names", [f"x{x:g}m" for x in sections])
+    if len(names) != len(sections):
+        raise out.error("section_names", f"expected {len(sections)} names, got {len(names)}")
+    out.finish()
+    root.finish()
+    return Scenario(bridge, tuple(tracks), tuple(runs), analysis,
+                    Output(tuple(sections), tuple(names)), source, data)
+
+
+def _tracks(root: Table, bridge, x0: float, x1: float) -> list[TrackSetup]:
+    from vbi3d.track import irregularity_from_table
+
+    irr_table = root.table("irregularity", None)
+    if irr_table is not None:
+        irr_table._used.update(irr_table.data)  # checked per track below
+    tables = root.tables("track", None) or [Table({"name": "T1"}, root.source, "track #1")]
+    tracks = []
+    for t in tables:
+        name = t.str("name", f"T{len(tracks) + 1}")
+        if any(tr.name == name for tr in tracks):
+            raise t.error("name", f"duplicate track name {name!r}")
+        line = t.str("line", name if name in bridge.lines else None)
+        try:
+            line_obj = bridge.track(t.float("eccentricity_m", 0.0), t.float("height_m", 0.0),
+                                    line=line)
+        except KeyError as exc:
+            raise t.error("line", str(exc.args[0])) from None
+        own = t.table("irregularity", None)
+        irr_src = own if own is not None else irr_table
+        irr = None
+        if irr_src is not None:
+            # Check the table now (errors before the run); the engine builds the profile over
+            # the extent its wheels actually cover, so each train starts on a tapered track.
+            irregularity_from_table(_copy(irr_src), x0 - 1000.0, x1 + 1000.0)
+            irr = _IrregularityFactory(irr_src)
+        t.finish()
+        tracks.append(TrackSetup(name, line_obj, irr))
+    return tracks
+
+
+def _copy(t: Table) -> Table:
+    return Table(copy.deepcopy(t.data), t.source, t.path)
+
+
+@dataclass(frozen=True)
+class _IrregularityFactory:
+    """Builds a scenario's irregularity over the extent the engine asks for."""
+
+    table: Table
+
+    def __call__(self, x_start: float, x_end: float):
+        from vbi3d.track import irregularity_from_table
+
+        return irregularity_from_table(_copy(self.table), x_start, x_end)
+
+
+def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
+    from vbi3d.vehicle.library import load_train
+    from vbi3d.vehicle.templates import build_vehicle
+    from vbi3d.vehicle.train import Train
+
+    tables = root.tables("train", None)
+    if not tables:
+        raise root.error("train", "at least one [[train]] is required")
+    names = [t.name for t in tracks]
+    runs = []
+    for i, t in enumerate(tables):
+        track = t.str("track", names[0] if len(names) == 1 else None)
+        if track is None:
+            raise t.error("track", f"is required when there are several tracks ({', '.join(names)})")
+        if track not in names:
+            raise t.error("track", f"no track {track!r} (tracks: {', '.join(names)})")
+        speed = t.float("speed_kmh", positive=True)
+        direction = t.int("direction", 1)
+        if direction not in (1, -1):
+            raise t.error("direction", f"expected 1 or -1, got {direction}")
+        name = t.str("name", f"train{i + 1}")
+        params = t.table("parameters", None)
+        dimension = analysis.dimension
+        if "model" in t:
+            model = t.str("model")
+            if "axle_loads_N" in t or "axle_positions_m" in t:
+                raise t.error("model", "give a model or inline axle_positions_m / axle_loads_N, "
+                                       "not both")
+            try:
+                train = load_train(model, parameters=params.data if params else None,
+                                   dimension=dimension)
+            except InputError as exc:
+                if exc.source:
+                    raise
+                raise t.error("model", str(exc).lstrip(": ")) from None
+            if params is not None:
+                params._used.update(params.data)
+        else:
+            pos = t.floats("axle_positions_m", nonnegative=True)
+            loads = t.floats("axle_loads_N", positive=True, length=len(pos))
+            if params is not None:
+                raise t.error("parameters", "parameters are for models; an inline train takes "
+                                            "axle_positions_m and axle_loads_N only")
+            unit = build_vehicle("moving_load", {"axle_loads_N": loads, "axle_offsets_m": pos},
+                                 dimension=dimension, name="loads")
+            train = Train(name, (unit,))
+        runs.append(TrainRun(
+            train=train, track=track, speed=kmh_to_ms(speed), direction=direction,
+            entry_time=t.float("entry_time_s", 0.0, nonnegative=True),
+            hunting_amplitude=t.float("hunting_amplitude_m", 0.0, nonnegative=True),
+            hunting_wavelength=t.float("hunting_wavelength_m", 20.0, positive=True),
+            name=name,
+        ))
+        t.finish()
+    return runs

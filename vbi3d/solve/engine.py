@@ -1,0 +1,248 @@
+"""The time-step loop: Newmark steps of vehicles and bridge modes, coupled at the wheels.
+
+Each step n -> n+1 (notation of :mod:`vbi3d.solve.system`):
+
+1. history terms of every bridge mode and vehicle unit, the rail-level mode shapes psi, psi',
+   psi'' at the wheels' new positions (set-up work of the step, done once);
+2. the wheel-rail compatibility loop (seeds 003 Fig. 5, 004 Fig. 7): from the modal coordinates
+   q, the rail motion under each wheel (bridge + irregularity + hunting) -> the vehicles' rail
+   forces through their condensed step matrices -> modal forces -> the bridge modes' Newmark
+   step -> new q; repeated with Aitken relaxation until rail displacements and forces change by
+   less than the tolerance (``coupling = "iterative"``), or solved in one go as the linear system
+   it is (``coupling = "direct"``);
+3. the vehicles' free DOFs from the converged rail motion; one-sided contacts are checked and,
+   where a wheel lifts or lands, the step is done again with the new contact set.
+
+A step that does not converge stops the run with its step, time and residual; the result keeps
+every finished step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vbi3d.solve.system import CoupledSystem, condense, rail_shapes
+
+__all__ = ["integrate", "StepFailure", "RawHistory"]
+
+
+class StepFailure(RuntimeError):
+    """A step did not converge (carries the step, time and residual)."""
+
+    def __init__(self, step: int, time: float, residual: float, message: str):
+        self.step, self.time, self.residual = step, time, residual
+        super().__init__(message)
+
+
+@dataclass
+class RawHistory:
+    """Arrays filled by the loop (n steps)."""
+
+    q: np.ndarray  # (n, m) modal coordinates
+    qd: np.ndarray
+    qa: np.ndarray
+    u: np.ndarray  # (n, d) vehicle free DOFs [m, rad]
+    ua: np.ndarray  # (n, d) their accelerations
+    P: np.ndarray  # (n, w) force of each vehicle rail input on the rail [N], vehicle frame
+    r: np.ndarray  # (n, w) rail displacement under each input [m]
+    iterations: np.ndarray  # (n,)
+    lifted: np.ndarray  # (n, w) bool: the contact at this input is open
+    gap: np.ndarray  # (n, w) wheel - rail relative displacement at contact inputs [m]
+    steps_done: int = 0
+    status: str = "running"
+    message: str = ""
+
+
+def _initial_state(system: CoupledSystem):
+    d = system.n_dofs
+    u = np.zeros(d)
+    for unit in system.units:
+        if unit.model.n_dofs:
+            u[unit.dofs] = unit.model.static_displacement()
+    return u
+
+
+def integrate(system: CoupledSystem, progress=None) -> RawHistory:
+    """Run the time loop (reference NumPy implementation)."""
+    nm = system.newmark
+    c0, c1, c2, c3, c4, c5 = nm.c
+    a = system.analysis
+    bridge = system.bridge
+    n, w, m, d = system.n_steps, system.n_inputs, bridge.n_modes, system.n_dofs
+    omega = bridge.omega
+    two_zw = 2.0 * np.asarray(bridge.damping) * omega
+    kb = omega**2 + c1 * two_zw + c0
+
+    h = RawHistory(
+        q=np.zeros((n, m)), qd=np.zeros((n, m)), qa=np.zeros((n, m)),
+        u=np.zeros((n, d)), ua=np.zeros((n, d)), P=np.zeros((n, w)), r=np.zeros((n, w)),
+        iterations=np.zeros(n, dtype=np.int32), lifted=np.zeros((n, w), dtype=bool),
+        gap=np.zeros((n, w)),
+    )
+    r_irr, rd_irr, ra_irr = system.irr
+    vx = system.input_vx
+    u = _initial_state(system)
+    ud = np.zeros(d)
+    ua = np.zeros(d)
+    q, qd, qa = np.zeros(m), np.zeros(m), np.zeros(m)
+    h.u[0] = u
+    h.r[0] = r_irr[0]
+    for unit in system.units:
+        h.P[0, unit.inputs] = unit.model.rail_forces(np.concatenate([u[unit.dofs], r_irr[0, unit.inputs]]))
+    h.steps_done = 1
+    contact_units = [unit for unit in system.units if unit.model.contacts and a.interaction == "vbi"]
+
+    for step in range(1, n):
+        psi, dpsi, ddpsi = rail_shapes(system, system.x[step])
+        bm, bc = nm.history(q, qd, qa)
+        hist_b = bm + two_zw * bc
+        # rail motion = R q + offsets (q: new modal coordinates)
+        r0 = r_irr[step]
+        rd0 = -psi @ bc + rd_irr[step]
+        ra0 = -psi @ bm - 2.0 * vx * (dpsi @ bc) + ra_irr[step]
+        R1 = c1 * psi + vx[:, None] * dpsi
+        R2 = c0 * psi + (2.0 * c1) * vx[:, None] * dpsi + (vx**2)[:, None] * ddpsi
+        vm, vc = nm.history(u, ud, ua)
+
+        for _attempt in range(10):
+            p0 = np.empty(w)
+            hu = {}
+            for k, unit in enumerate(system.units):
+                f, i = unit.dofs, unit.inputs
+                hu_k = unit.Kinv @ (unit.g_f + unit.Mff @ vm[f] + unit.Cff @ vc[f])
+                hu[k] = hu_k
+                Ph = unit.g_r + unit.Mrf @ vm[f] + unit.Crf @ vc[f] - unit.B @ hu_k
+                Hr, Hv, Ha = unit.H
+                p0[i] = Ph + Hr @ r0[i] + Hv @ rd0[i] + Ha @ ra0[i]
+
+            def rail_forces(qn, p0=p0, R1=R1, R2=R2, psi=psi):
+                r, rd, ra = psi @ qn, R1 @ qn, R2 @ qn
+                P = p0.copy()
+                for unit in system.units:
+                    i = unit.inputs
+                    Hr, Hv, Ha = unit.H
+                    P[i] += Hr @ r[i] + Hv @ rd[i] + Ha @ ra[i]
+                return P, r
+
+            if a.coupling == "direct":
+                G = np.zeros((w, m))
+                for unit in system.units:
+                    i = unit.inputs
+                    Hr, Hv, Ha = unit.H
+                    G[i] = Hr @ psi[i] + Hv @ R1[i] + Ha @ R2[i]
+                A = np.diag(kb) - psi.T @ G
+                q1 = np.linalg.solve(A, psi.T @ p0 + hist_b)
+                P, rb = rail_forces(q1)
+                iterations = 1
+            else:
+                try:
+                    q1, P, rb, iterations = _iterate(
+                        rail_forces, psi, kb, hist_b, q + nm.dt * qd + 0.5 * nm.dt**2 * qa, a,
+                        step, system.time[step],
+                    )
+                except StepFailure as exc:
+                    exc.history = h
+                    raise
+            r_tot = rb + r0
+            rd_tot = R1 @ q1 + rd0
+            ra_tot = R2 @ q1 + ra0
+            u1 = np.empty(d)
+            for k, unit in enumerate(system.units):
+                i = unit.inputs
+                Sr, Sv, Sa = unit.S
+                u1[unit.dofs] = hu[k] + Sr @ r_tot[i] + Sv @ rd_tot[i] + Sa @ ra_tot[i]
+            ud1, ua1 = nm.update(u1, u, ud, ua)
+            changed = False
+            for unit in contact_units:
+                changed |= _update_contacts(unit, u1, ud1, r_tot, rd_tot, system)
+            if not changed:
+                break
+        else:
+            h.status, h.message = "failed", (
+                f"contact set did not settle at step {step} (t = {system.time[step]:.4f} s)"
+            )
+            return h
+
+        qd1, qa1 = nm.update(q1, q, qd, qa)
+        q, qd, qa, u, ud, ua = q1, qd1, qa1, u1, ud1, ua1
+        h.q[step], h.qd[step], h.qa[step] = q, qd, qa
+        h.u[step], h.ua[step] = u, ua
+        h.P[step], h.r[step] = P, r_tot
+        h.iterations[step] = iterations
+        for unit in contact_units:
+            model = unit.model
+            full = np.concatenate([u[unit.dofs], r_tot[unit.inputs]])
+            for j, c in enumerate(model.contacts):
+                i = unit.inputs[model.rail_names.index(_rail_name(model, c))]
+                h.gap[step, i] = c.w @ full
+                h.lifted[step, i] = j in unit.open_mask
+        h.steps_done = step + 1
+        if progress is not None:
+            progress(step)
+    h.status = "finished"
+    return h
+
+
+def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
+    """Fixed-point iteration on the modal coordinates with Aitken relaxation."""
+    tol = analysis.tolerance
+    q1 = q_guess
+    omega_r = 1.0
+    res_prev = None
+    P_prev = r_prev = None
+    dP = dr = np.inf
+    for it in range(1, analysis.max_iterations + 1):
+        P, r = rail_forces(q1)
+        q_new = (psi.T @ P + hist_b) / kb
+        res = q_new - q1
+        if P_prev is not None:
+            dP = np.max(np.abs(P - P_prev)) / max(np.max(np.abs(P)), 1.0)
+            dr = np.max(np.abs(r - r_prev)) / max(np.max(np.abs(r)), 1e-9)
+            if dP <= tol and dr <= tol:
+                return q1, P, r, it
+        if res_prev is not None:
+            dres = res - res_prev
+            denom = dres @ dres
+            if denom > 0:
+                omega_r = -omega_r * (res_prev @ dres) / denom
+        res_prev = res
+        P_prev, r_prev = P, r
+        q1 = q1 + omega_r * res
+    raise StepFailure(
+        step, time, float(max(dP, dr)),
+        f"wheel-rail iteration did not converge at step {step} (t = {time:.5f} s): relative "
+        f"change {max(dP, dr):.2e} > tolerance {tol:.1e} after {analysis.max_iterations} "
+        "iterations; reduce the time step or use coupling = \"direct\"",
+    )
+
+
+def _rail_name(model, contact) -> str:
+    if model.dimension == "2d":
+        return f"axle{contact.axle + 1}.{contact.direction}"
+    return f"axle{contact.axle + 1}.{contact.side}.{contact.direction}"
+
+
+def _update_contacts(unit, u1, ud1, r, rd, system) -> bool:
+    """Open contacts in tension, close those that penetrate; True if the set changed."""
+    model = unit.model
+    full_u = np.concatenate([u1[unit.dofs], r[unit.inputs]])
+    full_v = np.concatenate([ud1[unit.dofs], rd[unit.inputs]])
+    open_now = set(unit.open_mask)
+    new_open = set(open_now)
+    for j, c in enumerate(model.contacts):
+        if not c.one_sided:
+            continue
+        gap = c.w @ full_u
+        if j in open_now:
+            if gap < 0.0:
+                new_open.discard(j)
+        else:
+            force_on_wheel = -c.k * gap - c.c * (c.w @ full_v)
+            if force_on_wheel < 0.0:
+                new_open.add(j)
+    if new_open != open_now:
+        condense(unit, system.newmark, system.analysis.interaction, tuple(sorted(new_open)))
+        return True
+    return False

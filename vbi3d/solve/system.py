@@ -1,0 +1,416 @@
+"""The coupled problem, laid out as arrays before the time loop.
+
+Everything the step loop needs is computed here, once: the time grid, the position of every rail
+input (wheel) at every step, the irregularity under it, and for each vehicle unit its Newmark
+effective matrix and the *condensed* response of its rail forces to its rail inputs.
+
+Condensation.  Within one Newmark step a vehicle is linear, so its new free displacements are
+
+    u = h + S_r r + S_v r' + S_a r''                                            (1)
+
+(h from the step's history and gravity; r, r', r'' the rail displacement, velocity and
+acceleration at its wheels) and the forces it puts on the rail are
+
+    P = P_h + H_r r + H_v r' + H_a r''.                                          (2)
+
+The coupling iteration then needs only the small products (2) per unit, never a vehicle solve.
+The rail motion under wheel i on track k at position x_i(t) with modal coordinates q is
+
+    r_i = s_i psi_i(x_i) . q + irregularity,                                      (3)
+
+psi_i the rail-level mode shape (z + y_w rx for a vertical input at lateral position y_w, y - h rx
+for a lateral one) and s_i = 1 for vertical inputs, the train direction for lateral ones (the
+vehicle frame's y points to the train's left).  Its modal forces are Q = sum_i s_i psi_i P_i.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.linalg
+
+from vbi3d.solve.newmark import Newmark
+
+__all__ = ["TrackSetup", "TrainRun", "Analysis", "CoupledSystem", "UnitBlock", "build_system"]
+
+
+@dataclass(frozen=True)
+class TrackSetup:
+    """A track: its line on the bridge (e, h) and its irregularity."""
+
+    name: str
+    line: object  # TrackLine
+    irregularity: object = None  # vbi3d.track.Irregularity or None
+
+
+@dataclass(frozen=True)
+class TrainRun:
+    """A train on a track.
+
+    Attributes
+    ----------
+    train : vbi3d.vehicle.Train
+    track : str
+        Name of its track.
+    speed : float
+        Speed [m/s] (> 0).
+    direction : int
+        +1 runs towards +x, -1 towards -x.
+    entry_time : float
+        Time at which the first axle reaches the bridge [s] (plus the approach run).
+    hunting_amplitude, hunting_wavelength : float
+        Kinematic wheelset hunting y = A sin(2 pi s / L_w) added to the lateral rail inputs
+        (seed 004 Eqs. 9-10) [m]; zero amplitude for none.
+    name : str
+    """
+
+    train: object
+    track: str
+    speed: float
+    direction: int = 1
+    entry_time: float = 0.0
+    hunting_amplitude: float = 0.0
+    hunting_wavelength: float = 20.0
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """How to integrate.
+
+    Attributes
+    ----------
+    interaction : {"vbi", "moving-load"}
+    dimension : {"3d", "2d"}
+    dt : float or None
+        Time step [s]; None picks one from the frequencies (see :func:`default_time_step`).
+    free_vibration : float
+        Time computed after the last axle has left the bridge [s].
+    approach : float
+        Distance the first axle runs on the approach track before the bridge [m].
+    beta, gamma : float
+        Newmark parameters.
+    coupling : {"iterative", "direct"}
+        Fixed-point iteration of the wheel-rail compatibility (with Aitken relaxation) or one
+        linear solve of the coupled step.
+    tolerance : float
+        Convergence of the iteration: relative change of rail displacements and forces.
+    max_iterations : int
+    """
+
+    interaction: str = "vbi"
+    dimension: str = "3d"
+    dt: float | None = None
+    free_vibration: float = 1.0
+    approach: float = 10.0
+    beta: float = 0.25
+    gamma: float = 0.5
+    coupling: str = "iterative"
+    tolerance: float = 1e-8
+    max_iterations: int = 50
+    steps_per_period: int = 20
+
+
+@dataclass
+class UnitBlock:
+    """One vehicle unit's condensed step matrices (see the module docstring)."""
+
+    model: object
+    run: int  # index of its TrainRun
+    inputs: np.ndarray  # global indices of its rail inputs
+    dofs: np.ndarray  # global indices of its free DOFs
+    Kinv: np.ndarray = None
+    Mff: np.ndarray = None
+    Cff: np.ndarray = None
+    Mrf: np.ndarray = None
+    Crf: np.ndarray = None
+    B: np.ndarray = None
+    S: tuple = ()  # (S_r, S_v, S_a)
+    H: tuple = ()  # (H_r, H_v, H_a)
+    g_f: np.ndarray = None
+    g_r: np.ndarray = None
+    static_forces: np.ndarray = None
+    open_mask: tuple = ()  # contacts currently open (lifted wheels)
+    _cache: dict = field(default_factory=dict)
+
+
+@dataclass
+class CoupledSystem:
+    """Arrays for the step loop. Shapes: n steps, m modes, w rail inputs, d vehicle DOFs."""
+
+    bridge: object
+    tracks: list
+    runs: list
+    analysis: Analysis
+    newmark: Newmark
+    time: np.ndarray  # (n,)
+    x: np.ndarray  # (n, w) position of each rail input along x [m]
+    irr: tuple  # (r, r', r'') of the irregularity under each input, each (n, w)
+    input_track: np.ndarray  # (w,) track index
+    input_vertical: np.ndarray  # (w,) bool
+    input_weight: np.ndarray  # (w,) y_w for vertical inputs, -h for lateral [m]
+    input_sign: np.ndarray  # (w,) s_i
+    input_vx: np.ndarray  # (w,) dx/dt [m/s]
+    input_names: list
+    units: list
+    n_dofs: int
+    dof_names: list
+    warnings: list = field(default_factory=list)
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.time)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_names)
+
+    def shapes(self, step: int):
+        """Rail-input mode shapes and their x-derivatives at a step: three (w, m) arrays,
+        already multiplied by the sign s_i."""
+        return rail_shapes(self, self.x[step])
+
+
+def rail_shapes(system: CoupledSystem, x: np.ndarray):
+    m = system.bridge_modes
+    w = len(x)
+    out = [np.zeros((w, m)) for _ in range(3)]
+    for k, track in enumerate(system.tracks):
+        sel = np.flatnonzero(system.input_track == k)
+        if not len(sel):
+            continue
+        line = track.line.line
+        xs = x[sel]
+        for d in range(3):
+            z, y, rx = (line.evaluate(xs, q, d).T for q in ("z", "y", "rx"))
+            vert = system.input_vertical[sel][:, None]
+            wgt = system.input_weight[sel][:, None]
+            psi = np.where(vert, z, y) + wgt * rx
+            out[d][sel] = system.input_sign[sel][:, None] * psi
+    return out
+
+
+def default_time_step(bridge, units, analysis: Analysis, speeds) -> tuple[float, float]:
+    """A time step resolving the highest frequency that matters, and that frequency [Hz].
+
+    The highest bridge mode used and the vehicles' suspension frequencies (rails fixed) are
+    resolved with ``steps_per_period`` steps per period (the TTB-2D guide's dt = 1 / (2 f_max)
+    only reaches the Nyquist limit; accuracy needs more).  Contact frequencies of wheelsets on
+    Hertz springs (hundreds of Hz) are not resolved by default: average-acceleration Newmark
+    integrates them stably.
+    """
+    f = [float(np.max(bridge.frequencies))]
+    for unit in units:
+        if unit.model.n_dofs and analysis.interaction == "vbi":
+            fv = unit.model.natural_frequencies()
+            if unit.model.contacts:
+                fv = fv[fv < 80.0]  # suspension modes; wheelset-on-contact modes are stiff
+            if len(fv):
+                f.append(float(fv.max()))
+    f_max = max(f)
+    dt = 1.0 / (analysis.steps_per_period * f_max)
+    return min(dt, 0.01), f_max
+
+
+def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
+    """Lay out the coupled problem: time grid, rail inputs, condensed vehicle blocks."""
+    names = [t.name for t in tracks]
+    x0_deck, x1_deck = bridge.x_range
+    L_deck = x1_deck - x0_deck
+    units, inputs = [], []
+    t_end = 0.0
+    dof_names = []
+    n_dofs = 0
+    for r, run in enumerate(runs):
+        k = names.index(run.track)
+        track = tracks[k]
+        d, v = run.direction, run.speed
+        axles = run.train.axle_positions
+        first = float(axles.min())
+        x_entry = x0_deck if d > 0 else x1_deck
+        t_in = run.entry_time + analysis.approach / v
+        t_end = max(t_end, t_in + (L_deck + float(axles.max()) - first) / v)
+        for u, (model, offset) in enumerate(zip(run.train.units, run.train.unit_offsets,
+                                                strict=True)):
+            idx = []
+            for name in model.rail_names:
+                parts = name.split(".")
+                axle = int(parts[0][4:]) - 1
+                behind = offset + model.axle_offsets[axle] - first
+                vertical = parts[-1] == "z"
+                if model.dimension == "2d":
+                    y_w = track.line.eccentricity
+                    side = 0.0
+                else:
+                    side = 1.0 if parts[1] == "left" else -1.0
+                    y_w = track.line.eccentricity + d * side * _half_gauge(model, axle)
+                inputs.append(
+                    dict(
+                        track=k,
+                        # position at t: x_entry + d (v (t - t_in) - behind)
+                        x_at_zero=x_entry + d * (-v * t_in - behind),
+                        vx=d * v,
+                        vertical=vertical,
+                        weight=y_w if vertical else -track.line.height,
+                        sign=1.0 if vertical else float(d),
+                        side=side * d,  # +1: the track's left rail, -1: its right rail
+                        name=f"{run.name}.{model.name}#{u + 1}.{name}",
+                        run=r,
+                        behind=behind,
+                    )
+                )
+                idx.append(len(inputs) - 1)
+            dofs = np.arange(n_dofs, n_dofs + model.n_dofs)
+            n_dofs += model.n_dofs
+            dof_names += [f"{run.name}.{model.name}#{u + 1}.{n}" for n in model.dof_names]
+            units.append(UnitBlock(model=model, run=r, inputs=np.array(idx, dtype=int), dofs=dofs))
+    t_end += analysis.free_vibration
+
+    warnings = []
+    nm = Newmark(1.0)  # placeholder, replaced below
+    dt_auto, f_res = default_time_step(bridge, units, analysis, [r.speed for r in runs])
+    dt = analysis.dt if analysis.dt is not None else dt_auto
+    if analysis.dt is not None and analysis.dt > 2.0 * dt_auto:
+        warnings.append(
+            f"time step {analysis.dt:g} s resolves {1.0 / (analysis.dt * f_res):.1f} steps per "
+            f"period of the highest frequency used ({f_res:.1f} Hz); "
+            f"{analysis.steps_per_period} are advised (dt <= {dt_auto:.2e} s)"
+        )
+    nm = Newmark(dt, analysis.beta, analysis.gamma)
+    n_steps = int(math.ceil(t_end / dt)) + 1
+    time = np.arange(n_steps) * dt
+
+    x = np.empty((n_steps, len(inputs)))
+    for i, inp in enumerate(inputs):
+        x[:, i] = inp["x_at_zero"] + inp["vx"] * time
+    tracks = [_with_profile(track, x[:, [i["track"] == k for i in inputs]])
+              for k, track in enumerate(tracks)]
+    irr = _irregularity_under_wheels(tracks, runs, inputs, x, dt)
+
+    system = CoupledSystem(
+        bridge=bridge,
+        tracks=tracks,
+        runs=runs,
+        analysis=analysis,
+        newmark=nm,
+        time=time,
+        x=x,
+        irr=irr,
+        input_track=np.array([i["track"] for i in inputs], dtype=int),
+        input_vertical=np.array([i["vertical"] for i in inputs], dtype=bool),
+        input_weight=np.array([i["weight"] for i in inputs], dtype=float),
+        input_sign=np.array([i["sign"] for i in inputs], dtype=float),
+        input_vx=np.array([i["vx"] for i in inputs], dtype=float),
+        input_names=[i["name"] for i in inputs],
+        units=units,
+        n_dofs=n_dofs,
+        dof_names=dof_names,
+        warnings=warnings,
+    )
+    system.bridge_modes = bridge.n_modes
+    for unit in units:
+        condense(unit, nm, analysis.interaction)
+    return system
+
+
+def _with_profile(track: TrackSetup, x_track: np.ndarray) -> TrackSetup:
+    """Build a track's irregularity from its factory over the stretch its wheels cover."""
+    irr = track.irregularity
+    if irr is None or hasattr(irr, "rails") or x_track.size == 0:
+        return track
+    return replace(track, irregularity=irr(float(x_track.min()) - 1.0, float(x_track.max()) + 1.0))
+
+
+def _half_gauge(model, axle: int) -> float:
+    for body in getattr(model, "bodies", ()):
+        if getattr(body, "axle", None) == axle:
+            return float(body.b0)
+    return 0.7175  # half the 1435 mm standard gauge
+
+
+def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
+    """Irregularity (r, dr/dt, d2r/dt2) under every rail input at every step, in the vehicle
+    frame: the wheel's rail for vertical inputs, plus hunting for lateral ones."""
+    n, w = x.shape
+    r = np.zeros((n, w))
+    rd = np.zeros((n, w))
+    ra = np.zeros((n, w))
+    for i, inp in enumerate(inputs):
+        track = tracks[inp["track"]]
+        run = runs[inp["run"]]
+        xi = x[:, i]
+        irr = track.irregularity
+        if irr is not None and not irr.is_zero:
+            values, slopes = irr.rails(xi)
+            if inp["vertical"]:
+                row = 0 if inp["side"] >= 0 else 1  # z_left / z_right (2D: mean of the two)
+                if inp["side"] == 0:
+                    val, slope = 0.5 * (values[0] + values[1]), 0.5 * (slopes[0] + slopes[1])
+                else:
+                    val, slope = values[row], slopes[row]
+            else:
+                row = 2 if inp["side"] > 0 else 3
+                val, slope = inp["sign"] * values[row], inp["sign"] * slopes[row]
+            r[:, i] = val
+            rd[:, i] = inp["vx"] * slope
+        if not inp["vertical"] and run.hunting_amplitude > 0:
+            # the wheelset's lateral motion relative to the track, in the vehicle frame
+            s = (xi - xi[0]) * np.sign(inp["vx"])  # distance run
+            k = 2 * np.pi / run.hunting_wavelength
+            r[:, i] += run.hunting_amplitude * np.sin(k * s)
+            rd[:, i] += run.hunting_amplitude * k * abs(inp["vx"]) * np.cos(k * s)
+        ra[:, i] = np.gradient(rd[:, i], dt) if n > 2 else 0.0
+    return r, rd, ra
+
+
+def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = ()) -> None:
+    """Fill the step matrices of a unit (eqs. 1-2 of the module docstring).
+
+    ``open_mask``: indices of its contacts that are open (wheel lifted): their springs and
+    dampers are taken out of K and C.
+    """
+    key = (interaction, tuple(open_mask))
+    if key in unit._cache:
+        for name, value in unit._cache[key].items():
+            setattr(unit, name, value)
+        unit.open_mask = tuple(open_mask)
+        return
+    model = unit.model
+    n, nr = model.n_dofs, model.n_rail
+    M, C, K = (A.toarray() for A in (model.M, model.C, model.K))
+    for j in open_mask:
+        c = model.contacts[j]
+        K -= c.k * np.outer(c.w, c.w)
+        C -= c.c * np.outer(c.w, c.w)
+    g = np.asarray(model.gravity, dtype=float)
+    c0, c1, *_ = nm.c
+    static = model.static_rail_forces()
+    if interaction == "moving-load" or n == 0:
+        zero_rr = np.zeros((nr, nr))
+        values = dict(
+            Kinv=np.zeros((n, n)), Mff=np.zeros((n, n)), Cff=np.zeros((n, n)),
+            Mrf=np.zeros((nr, n)), Crf=np.zeros((nr, n)), B=np.zeros((nr, n)),
+            S=(np.zeros((n, nr)),) * 3,
+            # moving loads: the static rail forces, whatever the rail does
+            H=(zero_rr, zero_rr, zero_rr) if interaction == "moving-load" else
+            tuple(-A[n:, n:] for A in (K, C, M)),
+            g_f=np.zeros(n), g_r=static if interaction == "moving-load" else g[n:],
+            static_forces=static,
+        )
+    else:
+        Mff, Mfr, Mrf, Mrr = M[:n, :n], M[:n, n:], M[n:, :n], M[n:, n:]
+        Cff, Cfr, Crf, Crr = C[:n, :n], C[:n, n:], C[n:, :n], C[n:, n:]
+        Kff, Kfr, Krf, Krr = K[:n, :n], K[:n, n:], K[n:, :n], K[n:, n:]
+        Khat = Kff + c1 * Cff + c0 * Mff
+        Kinv = scipy.linalg.inv(Khat)
+        B = c0 * Mrf + c1 * Crf + Krf
+        S = (-Kinv @ Kfr, -Kinv @ Cfr, -Kinv @ Mfr)
+        H = (-B @ S[0] - Krr, -B @ S[1] - Crr, -B @ S[2] - Mrr)
+        values = dict(Kinv=Kinv, Mff=Mff, Cff=Cff, Mrf=Mrf, Crf=Crf, B=B, S=S, H=H,
+                      g_f=g[:n], g_r=g[n:], static_forces=static)
+    unit._cache[key] = values
+    for name, value in values.items():
+        setattr(unit, name, value)
+    unit.open_mask = tuple(open_mask)
