@@ -21,7 +21,9 @@ COMMAND_MODULES = (
     "vbi3d.bridge.cli",     # modes
     "vbi3d.vehicle.cli",    # models
     "vbi3d.track.cli",      # track
-    "vbi3d.post.cli",       # sweep, check, plot, ...
+    "vbi3d.post.cli_sweep",  # sweep
+    "vbi3d.post.cli_check",  # check
+    "vbi3d.post.cli_plot",   # plot, compare, report, view
 )
 
 
