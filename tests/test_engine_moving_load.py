@@ -177,3 +177,121 @@ def test_series_oracle_reproduces_daf_table():
     for alpha, daf in [(0.1, 1.097), (0.3, 1.411), (0.6, 1.731), (0.9, 1.613), (0.615, 1.732)]:
         t = np.linspace(0.0, 1.0 / (2 * F1 * alpha) + 1.0 / F1, 20001)
         assert V0 * np.max(fryba_series(alpha, t)) / STATIC == pytest.approx(daf, abs=1.5e-3)
+
+
+# ----------------------------------------------------------------------------------------------
+# train of equidistant loads: resonance and cancellation (benchmarks.md sec. 3)
+# ----------------------------------------------------------------------------------------------
+D_LOADS = 20.0  # load spacing d [m]
+F_RES = 5.0  # bridge frequency f1 [Hz]
+MU_RES = 10000.0
+
+
+def _load_train(span: float, speed: float, n_loads: int = 10) -> float:
+    """Peak |mid-span deflection| (mode 1 only, zeta = 1 %) / first-mode static deflection of
+    one load, for n equal loads at spacing d; EJ chosen so that f1 = 5 Hz."""
+    ei = (2 * np.pi * F_RES) ** 2 * MU_RES * span**4 / np.pi**4
+    sc = {
+        "bridge": beam((span,), n_modes=1, damping=0.01, elements=10, EIy=ei, mass=MU_RES),
+        "train": [{"speed_kmh": speed * 3.6,
+                   "axle_positions_m": [D_LOADS * k for k in range(n_loads)],
+                   "axle_loads_N": [1.0e5] * n_loads}],
+        # 50 steps per period of the one mode (Newmark period error 0.13 %)
+        "analysis": {"interaction": "moving-load", "dimension": "2d", "dt_s": 0.02 / F_RES,
+                     "free_vibration_s": 2.0 / F_RES, "approach_m": 0.0},
+        "output": {"sections_m": [span / 2], "section_names": ["mid"]},
+    }
+    res = vbi3d.run(sc)
+    assert res.success, res.message
+    v0 = 2.0 * 1.0e5 * span**3 / (np.pi**4 * ei)
+    return float(np.max(np.abs(res.sections["mid"]["uz"]))) / v0
+
+
+# Table of benchmarks.md sec. 3 [C] (10 loads, d = 20 m, f1 = 5 Hz, zeta = 1 %, v = f1 d, mode
+# 1): 1 % tolerance (the table's 3 digits, the FE mode shape, Newmark's period error;
+# measured: within 0.3 %).
+RESONANCE_TABLE = {1.0: 10.34, 1.5: 1.48, 2.0: 5.00, 2.5: 2.07, 3.0: 4.20}
+
+
+def test_resonance_cancellation_table():
+    got = {ratio: _load_train(ratio * D_LOADS, F_RES * D_LOADS) for ratio in RESONANCE_TABLE}
+    for ratio, want in RESONANCE_TABLE.items():
+        assert got[ratio] == pytest.approx(want, rel=0.01), ratio
+    # cancellation at L/d = j - 1/2: well below both neighbours
+    assert got[1.5] < 0.3 * min(got[1.0], got[2.0])
+    assert got[2.5] < 0.5 * min(got[2.0], got[3.0])
+
+
+@pytest.mark.parametrize("i", [1, 2])
+def test_resonance_speed(i):
+    """The peak of a speed sweep is at V = f1 d / i (L/d = 1, no cancellation); +-5 % of the
+    resonance speed already lowers it clearly (10 loads: a resonance band of about 1/10)."""
+    v_res = F_RES * D_LOADS / i
+    peaks = [_load_train(D_LOADS, f * v_res) for f in (0.95, 1.0, 1.05)]
+    assert peaks[1] > 1.2 * max(peaks[0], peaks[2]), peaks
+
+
+# ----------------------------------------------------------------------------------------------
+# two trains meeting on a double-track bridge
+# ----------------------------------------------------------------------------------------------
+ECC = 2.5
+
+
+def _double_track(trains):
+    sc = {
+        # a box girder: vertical, lateral and torsional modes (4 torsional modes below 60 Hz)
+        "bridge": {"max_frequency_hz": 60.0, "damping_ratio": 0.02, "beam": {
+            "spans_m": [30.0], "elements_per_span": 12,
+            "section": {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 8.0, "Iy_m4": 8.0,
+                        "Iz_m4": 30.0, "J_m4": 10.0, "mass_kg_per_m": 20000.0,
+                        "polar_mass_kgm2_per_m": 3.0e5}}},
+        "track": [{"name": "T1", "eccentricity_m": ECC, "height_m": 1.0},
+                  {"name": "T2", "eccentricity_m": -ECC, "height_m": 1.0}],
+        "train": trains,
+        "analysis": {"interaction": "moving-load", "dimension": "3d", "dt_s": 2e-3,
+                     "free_vibration_s": 0.3, "approach_m": 5.0},
+        "output": {"sections_m": [7.5, 15.0], "section_names": ["quarter", "mid"]},
+    }
+    res = vbi3d.run(sc)
+    assert res.success, res.message
+    return res
+
+
+def _train(track, direction, speed_kmh, entry=0.0):
+    return {"track": track, "direction": direction, "speed_kmh": speed_kmh,
+            "entry_time_s": entry, "axle_positions_m": [0.0, 2.5, 17.5, 20.0],
+            "axle_loads_N": [170e3, 170e3, 150e3, 150e3]}
+
+
+# superposition and symmetry hold for any time step: a coarse one, warned about, is fine here
+@pytest.mark.filterwarnings("ignore:time step")
+def test_meeting_trains_superpose():
+    """Moving loads are linear: the two-train response is the sum of the single-train ones
+    (to round-off; checked on the common time span of the three runs)."""
+    a = _train("T1", 1, 250.0)
+    b = _train("T2", -1, 180.0, entry=0.1)
+    both, only_a, only_b = _double_track([a, b]), _double_track([a]), _double_track([b])
+    n = min(len(r.time) for r in (both, only_a, only_b))
+    for sec in ("quarter", "mid"):
+        for key in ("uz", "rx", "az"):
+            total = both.sections[sec][key][:n]
+            parts = only_a.sections[sec][key][:n] + only_b.sections[sec][key][:n]
+            scale = np.max(np.abs(total))
+            assert scale > 0
+            np.testing.assert_allclose(total, parts, rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.filterwarnings("ignore:time step")
+def test_symmetric_meeting_cancels_midspan_twist():
+    """Equal trains entering at the same time from opposite ends on tracks at +e and -e: by
+    the symmetry of the simple span the mid-span twists of the two cancel at every instant,
+    while one train alone twists the deck, and the vertical deflection doubles."""
+    a = _train("T1", 1, 200.0)
+    b = _train("T2", -1, 200.0)
+    both, alone = _double_track([a, b]), _double_track([a])
+    twist_one = np.max(np.abs(alone.sections["mid"]["rx"]))
+    assert twist_one > 1e-6
+    assert np.max(np.abs(both.sections["mid"]["rx"])) < 1e-9 * twist_one
+    n = len(alone.time)
+    np.testing.assert_allclose(both.sections["mid"]["uz"][:n], 2 * alone.sections["mid"]["uz"],
+                               rtol=0, atol=1e-9 * np.max(np.abs(alone.sections["mid"]["uz"])))
