@@ -1,0 +1,517 @@
+"""Speed sweeps (and seed studies) of a scenario, resumable, on local cores or a Dask cluster.
+
+A study is a folder::
+
+    STUDY/study.json            scenario hash, the scenario, the static response (for the DAF)
+    STUDY/cases/v250.0_s1.json  one finished case: its envelope row and its full summary
+    STUDY/cases/v250.0_s1.h5    its time histories (only with keep_histories=True)
+    STUDY/envelope.csv, .h5     one row per finished case
+    STUDY/stats.csv, .h5        mean and percentile over the seeds of each speed (seeds only)
+
+Every case is written as soon as it finishes, atomically (temporary file + ``os.replace``), by
+the process that drives the sweep; its JSON file is the proof that it is done and is written
+last.  Running the same sweep again computes only the cases without a JSON file, so an
+interrupted study (Ctrl-C, a killed process, a lost worker) loses nothing finished and counts
+nothing twice.  The study remembers a hash of the scenario; a changed scenario is refused unless
+``force=True`` (the old cases are then moved to ``STUDY/superseded-<hash>/``).
+
+>>> env = sweep("bridge.toml", [200.0, 250.0, 300.0], folder="study")   # doctest: +SKIP
+>>> env.peak("x16m.max_down_uz_m")["speed_kmh"]                          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import hashlib
+import json
+import os
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vbi3d.config import InputError
+from vbi3d.post.envelope import Envelope, _atomic, envelope_row, seed_statistics, static_response
+
+__all__ = ["Case", "SweepError", "parse_values", "scenario_hash", "sweep"]
+
+FORMAT = "vbi3d-sweep/1"
+_BLAS_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+class SweepError(RuntimeError):
+    """Some cases raised; the others are saved (a second run computes only the missing ones)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of a study: a speed [km/h] and, in seed studies, an irregularity seed."""
+
+    speed_kmh: float
+    seed: int | None = None
+
+    @property
+    def key(self) -> str:
+        """File stem: ``v250.0`` or ``v250.0_s1``."""
+        v = f"{self.speed_kmh:.6f}".rstrip("0")
+        v += "0" if v.endswith(".") else ""
+        return f"v{v}" if self.seed is None else f"v{v}_s{self.seed}"
+
+
+# -- inputs ----------------------------------------------------------------------------------
+def parse_values(text: str, *, integer: bool = False, what: str = "--speeds") -> list:
+    """``"100:400:5"`` (start:stop:step, stop included), ``"1:20"`` (step 1), ``"100,150,200"``,
+    or a mix of these separated by commas."""
+    out: list = []
+    for item in str(text).split(","):
+        item = item.strip()
+        if not item:
+            continue
+        parts = item.split(":")
+        try:
+            nums = [float(p) for p in parts]
+        except ValueError:
+            raise InputError("", what, f"expected numbers like 100:400:5 or 100,150, got {item!r}") from None
+        if len(nums) == 1:
+            values = nums
+        elif len(nums) in (2, 3):
+            start, stop = nums[0], nums[1]
+            step = nums[2] if len(nums) == 3 else 1.0
+            if not step > 0 or stop < start:
+                raise InputError("", what, f"{item!r}: expected start:stop:step with stop >= start "
+                                           "and step > 0")
+            n = int(np.floor((stop - start) / step + 1e-9)) + 1
+            values = [start + i * step for i in range(n)]
+        else:
+            raise InputError("", what, f"{item!r}: expected start:stop[:step]")
+        for v in values:
+            if integer:
+                if v != round(v) or v < 0:
+                    raise InputError("", what, f"seeds are integers >= 0, got {v:g}")
+                v = int(round(v))
+            else:
+                if not v > 0:
+                    raise InputError("", what, f"speeds are > 0 km/h, got {v:g}")
+                v = round(v, 6)
+            if v not in out:
+                out.append(v)
+    if not out:
+        raise InputError("", what, "no value given")
+    return out
+
+
+def _irregularity_tables(data: dict) -> list[dict]:
+    """The scenario's irregularity tables: the shared one first, then each track's own."""
+    tables = []
+    if isinstance(data.get("irregularity"), dict):
+        tables.append(data["irregularity"])
+    for t in data.get("track", []) or []:
+        if isinstance(t, dict) and isinstance(t.get("irregularity"), dict):
+            tables.append(t["irregularity"])
+    return tables
+
+
+def with_seed(data: dict, seed: int, source: str = "<dict>") -> dict:
+    """A copy of scenario ``data`` whose irregularities use ``seed``.
+
+    With several tables (the shared ``[irregularity]`` first, then each track's own, in file
+    order) table k gets ``seed + k``, so that tracks with their own tables stay independent.
+    """
+    data = copy.deepcopy(data)
+    tables = _irregularity_tables(data)
+    random = [t for t in tables if t.get("kind", "none") != "none"]
+    if not random:
+        raise InputError(source, "irregularity",
+                         "--seeds needs a random irregularity: the scenario has no "
+                         "[irregularity] table (or only kind = \"none\")")
+    for k, t in enumerate(tables):
+        t["seed"] = int(seed) + k
+    return data
+
+
+def scenario_hash(scenario, *, seeds: bool = False) -> str:
+    """SHA-256 of what decides a case's result, apart from its speed (and seed).
+
+    Covers the scenario's content (every table, with the trains' ``speed_kmh`` removed, and the
+    irregularity seeds removed when ``seeds`` is True) and the bridge's frequencies and damping
+    (9 significant digits), so that a changed mode file is caught too.
+    """
+    data = copy.deepcopy(scenario.data)
+    for t in data.get("train", []) or []:
+        if isinstance(t, dict):
+            t.pop("speed_kmh", None)
+    if seeds:
+        for t in _irregularity_tables(data):
+            t.pop("seed", None)
+    content = {
+        "scenario": data if scenario.data else repr(_speedless(scenario)),
+        "frequencies_hz": [float(f"{f:.9g}") for f in np.asarray(scenario.bridge.frequencies)],
+        "damping": [float(f"{z:.9g}") for z in np.asarray(scenario.bridge.damping)],
+    }
+    text = json.dumps(content, sort_keys=True, default=str, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _speedless(sc):
+    return (sc.analysis, sc.output, [(r.train.name, r.track, r.direction) for r in sc.runs])
+
+
+# -- the worker side ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Base:
+    """What a worker needs to build any case: the scenario dict and the solved bridge."""
+
+    data: dict
+    source: str
+    bridge: object
+    scenario: object = None  # a Scenario made without a dict (no seeds then)
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(base: _Base) -> None:
+    _WORKER["base"] = base
+    _WORKER["scenarios"] = {}
+
+
+def _case_scenario(base: _Base, seed):
+    from vbi3d.scenario import Scenario
+
+    cache = _WORKER.setdefault("scenarios", {})
+    hit = cache.get((id(base), seed))
+    if hit is not None and hit[0] is base:
+        return hit[1]
+    if base.scenario is not None:
+        sc = base.scenario
+    else:
+        data = base.data if seed is None else with_seed(base.data, seed, base.source)
+        sc = Scenario.from_dict(data, base.source, bridge=base.bridge)
+    if len(cache) > 8:
+        cache.clear()
+    cache[(id(base), seed)] = (base, sc)
+    return sc
+
+
+def _run_case(base: _Base | None, speed_kmh: float, seed, keep: bool):
+    """Run one case; returns (summary, dt, result or None, wall time [s])."""
+    from vbi3d.solve.run import run
+
+    base = base if base is not None else _WORKER["base"]
+    t0 = time.perf_counter()
+    sc = _case_scenario(base, seed).with_speed(speed_kmh)
+    result = run(sc)
+    summary = result.summary()
+    dt = float(result.attrs["dt_s"])
+    return summary, dt, (result if keep else None), time.perf_counter() - t0
+
+
+@contextlib.contextmanager
+def _single_threaded_blas():
+    """Worker processes started inside inherit one BLAS thread each (cores are the workers)."""
+    old = {k: os.environ.get(k) for k in _BLAS_ENV}
+    for k in _BLAS_ENV:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+# -- the study folder ------------------------------------------------------------------------
+class _Study:
+    def __init__(self, folder: Path, sc, digest: str, seeds: bool, force: bool):
+        self.folder = Path(folder)
+        self.cases_dir = self.folder / "cases"
+        self.digest = digest
+        self.meta_path = self.folder / "study.json"
+        self.cases_dir.mkdir(parents=True, exist_ok=True)
+        for tmp in self.cases_dir.glob("*.part"):  # left by a killed writer
+            tmp.unlink(missing_ok=True)
+        meta = None
+        if self.meta_path.is_file():
+            meta = json.loads(self.meta_path.read_text())
+            if meta.get("scenario_hash") != digest:
+                if not force:
+                    raise InputError(
+                        str(self.meta_path), "scenario_hash",
+                        f"this study was run with a different scenario (hash "
+                        f"{meta.get('scenario_hash', '?')[:12]}, now {digest[:12]}; source "
+                        f"{meta.get('scenario_source')!r}); its {len(self.done())} finished "
+                        "cases do not belong to the new one. Use another output folder, or "
+                        "--force (force=True) to start again (old cases are moved to "
+                        f"{self.folder / 'superseded-<hash>'})")
+                old = self.folder / f"superseded-{meta.get('scenario_hash', 'unknown')[:12]}"
+                old.mkdir(exist_ok=True)
+                for p in self.cases_dir.iterdir():
+                    os.replace(p, old / p.name)
+                meta = None
+        if meta is None:
+            meta = {
+                "format": FORMAT,
+                "scenario_hash": digest,
+                "scenario_source": sc.source,
+                "seeds": seeds,
+                "scenario": sc.data,
+            }
+        self.meta = meta
+
+    def save_meta(self) -> None:
+        text = json.dumps(self.meta, indent=1, default=str)
+        _atomic(self.meta_path, lambda f: f.write(text), "w")
+
+    def done(self) -> dict:
+        """key -> case record, for every finished case of this scenario."""
+        out = {}
+        for p in sorted(self.cases_dir.glob("*.json")):
+            try:
+                rec = json.loads(p.read_text())
+            except (OSError, ValueError):
+                continue  # unreadable: computed again
+            if rec.get("scenario_hash") == self.digest:
+                out[p.stem] = rec
+        return out
+
+    def save_case(self, case: Case, row: dict, summary: dict, wall: float, result=None) -> None:
+        if result is not None:
+            result.to_hdf5(self.cases_dir / f"{case.key}.h5")  # atomic too; before the JSON
+        rec = {"speed_kmh": case.speed_kmh, "seed": case.seed, "scenario_hash": self.digest,
+               "row": row, "summary": summary, "wall_s": wall}
+        text = json.dumps(rec, indent=1, allow_nan=True)
+        _atomic(self.cases_dir / f"{case.key}.json", lambda f: f.write(text), "w")
+
+
+def _case_row(case: Case, summary: dict, dt: float, static: dict, seeds: bool) -> dict:
+    row = {"speed_kmh": case.speed_kmh}
+    if seeds:
+        row["seed"] = case.seed
+    row.update(envelope_row(summary, static, dt=dt))
+    return row
+
+
+# -- the sweep -------------------------------------------------------------------------------
+def sweep(
+    scenario,
+    speeds_kmh: Iterable[float],
+    seeds: Iterable[int] | None = None,
+    *,
+    folder: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    percentile: float = 95.0,
+    keep_histories: bool = False,
+    force: bool = False,
+    progress: bool = False,
+    retries: int = 2,
+    on_case: Callable[[Case, dict], None] | None = None,
+) -> Envelope:
+    """Run a scenario at every speed (and seed), save each case as it finishes, and tabulate.
+
+    Parameters
+    ----------
+    scenario : str, Path, dict or Scenario
+        The study's scenario; its trains' speeds are replaced by each case's.
+    speeds_kmh : iterable of float
+        Train speeds [km/h].
+    seeds : iterable of int, optional
+        Irregularity seeds: every speed is run with each (overrides ``[irregularity].seed``).
+    folder : str or Path
+        The study folder (created; reused to resume).
+    workers : int, optional
+        Local worker processes (default ``os.cpu_count()``); 1 runs the cases in this process.
+    scheduler : str, optional
+        Address of a running dask.distributed scheduler (needs ``pip install 'vbi3d[dask]'``);
+        the cases then run on its workers, and this process still writes the study folder.
+    percentile : float
+        Percentile of the seed statistics [%].
+    keep_histories : bool
+        Also keep every case's time histories (``cases/<case>.h5``).
+    force : bool
+        Start again if the folder holds a study of a different scenario.
+    progress : bool
+        Show a progress bar over the cases (tqdm).
+    retries : int
+        How often the local pool is restarted after a lost worker process.
+    on_case : callable, optional
+        ``on_case(case, row)``, called after each case is saved (in this process).
+
+    Returns
+    -------
+    Envelope
+        One row per finished case in the folder, sorted by speed and seed; ``attrs`` has the
+        scenario hash and the static response.
+
+    Raises
+    ------
+    SweepError
+        If some cases raised (the others are saved; the message names the failed ones).
+    """
+    from vbi3d.scenario import Scenario
+
+    sc = Scenario.load(scenario)
+    speeds = [round(float(v), 6) for v in speeds_kmh]
+    seed_list = None if seeds is None else [int(s) for s in seeds]
+    use_seeds = seed_list is not None
+    if use_seeds:
+        if not sc.data:
+            raise InputError(sc.source, "irregularity", "seed studies need a scenario read from "
+                                                        "a file or a dict")
+        with_seed(sc.data, seed_list[0], sc.source)  # refuses a scenario without irregularity
+    cases = [Case(v, s) for v in speeds for s in (seed_list if use_seeds else [None])]
+
+    digest = scenario_hash(sc, seeds=use_seeds)
+    study = _Study(Path(folder), sc, digest, use_seeds, force)
+    if "static" not in study.meta:
+        study.meta["static"] = static_response(sc.with_speed(speeds[0]))
+    study.save_meta()
+    static = study.meta["static"]
+
+    done = study.done()
+    todo = [c for c in cases if c.key not in done]
+    base = _Base(sc.data, sc.source, sc.bridge, None if sc.data else sc)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case",
+                   desc="sweep", dynamic_ncols=True)
+    errors: dict[str, str] = {}
+
+    def finished(case: Case, out) -> None:
+        summary, dt, result, wall = out
+        row = _case_row(case, summary, dt, static, use_seeds)
+        study.save_case(case, row, summary, wall, result)
+        if bar is not None:
+            bar.update(1)
+        if on_case is not None:
+            on_case(case, row)
+
+    try:
+        if not todo:
+            pass
+        elif scheduler is not None:
+            _run_dask(scheduler, base, todo, keep_histories, finished, errors, digest)
+        elif (workers or os.cpu_count() or 1) <= 1 or len(todo) == 1:
+            _init_worker(base)
+            for case in todo:
+                try:
+                    out = _run_case(None, case.speed_kmh, case.seed, keep_histories)
+                except Exception as exc:  # a case that raises does not stop the others
+                    errors[case.key] = f"{type(exc).__name__}: {exc}"
+                    continue
+                finished(case, out)
+        else:
+            _run_local(base, todo, workers or os.cpu_count() or 1, keep_histories, finished,
+                       errors, retries)
+    finally:
+        if bar is not None:
+            bar.close()
+        env = _collect(study, percentile, use_seeds)
+    if errors:
+        listed = "; ".join(f"{k}: {v}" for k, v in list(errors.items())[:5])
+        raise SweepError(f"{len(errors)} of {len(cases)} cases failed ({listed}"
+                         f"{'; ...' if len(errors) > 5 else ''}); the other cases are saved in "
+                         f"{study.folder}: fix the cause and run again to compute only these")
+    return env
+
+
+def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("spawn")  # no fork of a threaded process
+    pending = list(todo)
+    restarts = 0
+    while pending:
+        broken = False
+        with _single_threaded_blas():
+            pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
+                                       initializer=_init_worker, initargs=(base,))
+            futures = {pool.submit(_run_case, None, c.speed_kmh, c.seed, keep): c
+                       for c in pending}
+        try:
+            remaining = set(futures)
+            while remaining:
+                ready, remaining = wait(remaining, return_when=FIRST_COMPLETED)
+                for fut in ready:
+                    case = futures[fut]
+                    try:
+                        out = fut.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        continue
+                    except Exception as exc:
+                        errors[case.key] = f"{type(exc).__name__}: {exc}"
+                        pending.remove(case)
+                        continue
+                    finished(case, out)
+                    pending.remove(case)
+        except BaseException:  # Ctrl-C: finished cases are saved; drop the rest
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True, cancel_futures=True)
+        if broken:
+            restarts += 1
+            if restarts > retries:
+                for c in pending:
+                    errors[c.key] = "BrokenProcessPool: a worker process died"
+                return
+
+
+def _run_dask(address, base, todo, keep, finished, errors, digest) -> None:
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise ImportError("--scheduler needs dask.distributed: pip install 'vbi3d[dask]' "
+                          "(or pip install 'dask[distributed]')") from None
+    client = Client(address)
+    try:
+        shared = client.scatter(base, broadcast=True)
+        futures = {}
+        for c in todo:
+            fut = client.submit(_run_case, shared, c.speed_kmh, c.seed, keep, pure=False,
+                                key=f"vbi3d-{digest[:12]}-{c.key}-{time.time_ns()}")
+            futures[fut] = c
+        try:
+            for fut in as_completed(list(futures)):
+                case = futures[fut]
+                try:
+                    out = fut.result()
+                except Exception as exc:
+                    errors[case.key] = f"{type(exc).__name__}: {exc}"
+                    continue
+                finished(case, out)
+                fut.release()
+        except BaseException:
+            client.cancel(list(futures))
+            raise
+    finally:
+        client.close()
+
+
+def _collect(study: _Study, percentile: float, seeds: bool) -> Envelope:
+    """Write envelope.csv/.h5 (and stats.csv/.h5) from every finished case of the folder."""
+    records = sorted(study.done().values(),
+                     key=lambda r: (r["speed_kmh"], -1 if r.get("seed") is None else r["seed"]))
+    attrs = {"scenario_hash": study.digest, "scenario_source": study.meta.get("scenario_source"),
+             "static": study.meta.get("static", {})}
+    env = Envelope.from_rows([r["row"] for r in records], attrs=attrs)
+    if not len(env):
+        return env
+    env.to_csv(study.folder / "envelope.csv")
+    env.to_hdf5(study.folder / "envelope.h5")
+    if seeds:
+        stats = seed_statistics(env, percentile)
+        stats.attrs.update(attrs)
+        stats.to_csv(study.folder / "stats.csv")
+        stats.to_hdf5(study.folder / "stats.h5")
+        env.stats = stats
+    return env
