@@ -185,17 +185,23 @@ def _t(result, k: int) -> str:
 
 # -- filter -----------------------------------------------------------------------------------
 def lowpass_sos(fs: float, f_cut: float, *, order: int = 4, zero_phase: bool = True) -> np.ndarray:
-    """Butterworth low-pass (analog prototype, bilinear transform with pre-warping).
+    """Digital Butterworth low-pass (analog prototype, bilinear transform, pre-warped).
 
-    With ``zero_phase`` the filter is meant for forward-backward use (:func:`lowpass`), and its
-    single-pass corner is raised to f_cut / (sqrt 2 - 1)^(1/(2 order)) so that the two passes
-    together are -3 dB at f_cut (|H|^2 = 1/sqrt 2); without it, the single pass is -3 dB at f_cut.
+    The digital filter has |H(f)|^2 = 1 / (1 + (tan(pi f/fs) / tan(pi f_c/fs))^(2 order)).
+    Without ``zero_phase``, f_c = f_cut: one pass is -3 dB at f_cut.  With ``zero_phase`` the
+    filter is meant for forward-backward use (:func:`lowpass`, gain |H|^2) and f_c is raised to
+    tan(pi f_c/fs) = tan(pi f_cut/fs) / (sqrt 2 - 1)^(1/(2 order)), so that both passes together
+    are -3 dB (|H|^2 = 1/sqrt 2) at f_cut.
     """
     from scipy.signal import butter
 
-    fc = f_cut / (math.sqrt(2.0) - 1.0) ** (1.0 / (2 * order)) if zero_phase else f_cut
-    if not 0 < fc < 0.5 * fs:
-        raise ValueError(f"low-pass corner {fc:.4g} Hz must lie between 0 and fs/2 = {fs / 2:.4g} Hz")
+    if not 0 < f_cut < 0.5 * fs:
+        raise ValueError(f"low-pass cut-off {f_cut:.4g} Hz must lie between 0 and "
+                         f"fs/2 = {fs / 2:.4g} Hz")
+    fc = f_cut
+    if zero_phase:
+        r = (math.sqrt(2.0) - 1.0) ** (1.0 / (2 * order))
+        fc = fs / math.pi * math.atan(math.tan(math.pi * f_cut / fs) / r)
     return butter(order, fc, btype="low", output="sos", fs=fs)
 
 
@@ -258,8 +264,7 @@ def deck_acceleration(result, *, track_type: str = "ballasted", limit: float | N
     fmax, how = deck_acceleration_fmax(freqs, modal.get("types"))
     fs = _fs(result)
     notes = []
-    fc_single = fmax * (math.sqrt(2.0) - 1.0) ** (-1.0 / (2 * order))  # see lowpass_sos
-    filtered = fc_single < 0.499 * fs
+    filtered = fmax < 0.49 * fs
     if not filtered:
         notes.append(f"f_max {fmax:.3g} Hz >= what the time step resolves (fs/2 = {fs / 2:.3g} "
                      "Hz): not filtered")

@@ -1,0 +1,293 @@
+"""Checks on small synthetic results: a case built to pass passes, a case built to fail fails.
+
+Limits from shared/reference/standards.md (EN 1990 A2.4.4 [K], Nadal 5.1 [K]/[C], Prud'homme and
+dQ/Q0 5.2 [K]).  The results are built by hand as ``Result(data, units, attrs)``; one end-to-end
+test runs a tiny scenario through ``vbi3d.run`` and ``vbi3d check``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import sosfreqz
+
+from vbi3d.cli import main
+from vbi3d.post import checks as ck
+from vbi3d.solve.result import Result
+
+FS = 500.0  # [Hz]
+DURATION = 6.0  # [s]
+Q0 = 80e3  # static wheel load [N]
+
+
+def _t():
+    return np.arange(int(DURATION * FS)) / FS
+
+
+def make_result(*, az_amp=1.0, az_hf=0.0, twist_m=0.5e-3, body_az=0.5, body_ay=0.2,
+                y_over_q=0.3, unload=0.2, sum_y=20e3, lift_m=0.0, speed_kmh=250.0,
+                lateral=True, reverse_lateral=False, status="finished"):
+    """A result with two deck sections 3 m apart, one car body and one 2-axle vehicle.
+
+    Each argument sets the peak of one checked quantity: deck az (5 Hz) plus an 80 Hz part
+    az_hf, twist over 3 m [m], car-body z/y accelerations [m/s^2], Y/Q of wheel 1, dQ/Q0 of
+    wheel 2, |sum Y| of axle 2 [N], lift of wheel 3 [m].
+    """
+    t = _t()
+    n = t.size
+    pulse = np.exp(-(((t - 3.0) / 0.3) ** 2))  # peak 1 at t = 3 s
+    az = az_amp * np.sin(2 * np.pi * 5.0 * t) + az_hf * np.sin(2 * np.pi * 80.0 * t)
+    gauge = 1.435
+    rx0 = np.zeros(n)
+    rx1 = twist_m / gauge * pulse
+    sec = {}
+    for name, x, rx in (("a", 8.5, rx0), ("b", 11.5, rx1)):
+        sec[name] = {"x_m": np.float64(x), "uz": -1e-3 * pulse, "uy": 0 * t, "rx": rx,
+                     "az": az, "ay": 0 * t, "arx": 0 * t}
+    names_z = [f"tr.car#1.axle{k}.{s}.z" for k in (1, 2) for s in ("left", "right")]
+    names_y = [nm[:-2] + ".y" for nm in names_z]
+    q = np.full((n, 4), Q0)
+    q[:, 1] = Q0 * (1.0 - unload * pulse)
+    yl = np.zeros((n, 4))
+    yl[:, 0] = y_over_q * Q0 * pulse
+    yl[:, 2] = yl[:, 3] = 0.5 * sum_y * pulse
+    lifted = np.zeros((n, 4), bool)
+    gap = np.zeros((n, 4))
+    if lift_m > 0:
+        lifted[1500:1510, 2] = True
+        gap[1500:1510, 2] = lift_m
+    contact = {"vertical": q, "static_vertical": np.full(4, Q0), "wheel_names": np.array(names_z),
+               "lifted": lifted, "gap": gap, "x": np.zeros((n, 4))}
+    if lateral:
+        order = slice(None, None, -1) if reverse_lateral else slice(None)
+        contact["lateral"] = yl[:, order]
+        contact["lateral_names"] = np.array(names_y)[order]
+    data = {
+        "time": t,
+        "bridge": {"modal": {"frequencies_hz": np.array([4.0, 9.0, 16.0, 36.0]),
+                             "damping_ratio": np.full(4, 0.02),
+                             "types": np.array(["vertical", "torsional", "vertical", "vertical"])},
+                   "sections": sec},
+        "vehicles": {"tr.car#1": {"acceleration": {
+            "body.z": body_az * np.sin(2 * np.pi * 1.5 * t),
+            "body.y": body_ay * np.sin(2 * np.pi * 1.0 * t),
+            "body.pitch": 0 * t}, "displacement": {}}},
+        "contact": contact,
+        "solver": {"iterations": np.ones(n, int)},
+    }
+    attrs = {"status": status, "message": "", "dt_s": 1.0 / FS,
+             "scenario": json.dumps({"train": [{"model": "x", "speed_kmh": speed_kmh}]})}
+    return Result(data, {}, attrs)
+
+
+# -- filter -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("order", [2, 4])
+def test_single_pass_butterworth_is_minus_3_db_at_cut_off(order):
+    """Butterworth |H(fc)| = 1/sqrt 2 (-3.01 dB); pre-warped bilinear keeps it exact (1e-9)."""
+    sos = ck.lowpass_sos(FS, 30.0, order=order, zero_phase=False)
+    _, h = sosfreqz(sos, worN=[30.0], fs=FS)
+    assert abs(h[0]) == pytest.approx(1 / math.sqrt(2), rel=1e-9)
+
+
+def test_zero_phase_lowpass_is_minus_3_db_at_cut_off_and_keeps_peaks_in_place():
+    """Forward-backward filter: |H|^2 = 1/sqrt 2 at f_cut (1e-9 on the design), a sine at f_cut
+    comes out at 0.7071 of its amplitude (tolerance 0.5 %, away from the record ends) in
+    phase (y = x/sqrt 2 sample by sample, 0.005 absolute), and a 5 Hz sine passes (|H|^2 > 0.9999)."""
+    f_cut = 30.0
+    sos = ck.lowpass_sos(FS, f_cut)
+    _, h = sosfreqz(sos, worN=[f_cut, 5.0], fs=FS)
+    assert abs(h[0]) ** 2 == pytest.approx(1 / math.sqrt(2), rel=1e-9)
+    assert abs(h[1]) ** 2 > 0.9999
+    t = _t()
+    y = ck.lowpass(np.sin(2 * np.pi * f_cut * t), FS, f_cut)
+    mid = slice(500, -500)
+    assert np.max(np.abs(y[mid])) == pytest.approx(1 / math.sqrt(2), rel=5e-3)
+    x = np.sin(2 * np.pi * f_cut * t)
+    np.testing.assert_allclose(y[mid], x[mid] / math.sqrt(2), atol=5e-3)  # in phase
+
+
+@pytest.mark.parametrize(
+    ("freqs", "types", "fmax"),
+    [([4.0, 9.0, 16.0, 36.0], ["vertical", "torsional", "vertical", "vertical"], 36.0),
+     ([3.0, 5.0, 9.0], None, 30.0),
+     ([25.0, 31.0, 33.0], None, 37.5)],
+)
+def test_en1990_frequency_range(freqs, types, fmax):
+    """max(30 Hz, 1.5 f1, f3) with f1, f3 the 1st and 3rd vertical modes (standards.md 4.1)."""
+    assert ck.deck_acceleration_fmax(freqs, types)[0] == pytest.approx(fmax)
+
+
+# -- deck -------------------------------------------------------------------------------------
+def test_deck_acceleration_pass_fail_and_track_type():
+    ok = ck.deck_acceleration(make_result(az_amp=3.0))
+    assert ok.passed and ok.limit == 3.5 and ok.value == pytest.approx(3.0, rel=1e-3)
+    bad = ck.deck_acceleration(make_result(az_amp=4.0))
+    assert not bad.passed and bad.margin == pytest.approx(-0.5, abs=5e-3)
+    assert ck.deck_acceleration(make_result(az_amp=4.0), track_type="direct").passed
+
+
+def test_deck_acceleration_filters_content_above_the_range():
+    """5 Hz at 3.0 m/s^2 plus 80 Hz at 2.0 (f_max = 36 Hz): raw peak ~5 fails, filtered
+    (80 Hz attenuated by |H|^2 = 1/(1+(80/40.3)^8) ~ 4e-3) passes; 0.02 m/s^2 tolerance."""
+    r = make_result(az_amp=3.0, az_hf=2.0)
+    assert np.max(np.abs(r["bridge/sections/a/az"])) > 4.5
+    row = ck.deck_acceleration(r)
+    assert row.passed and row.value == pytest.approx(3.0, abs=0.02)
+
+
+def test_deck_twist_limits_by_speed():
+    """t = gauge |rx_b - rx_a| over sections 3 m apart; limits 1.5 / 3.0 / 4.5 mm [K]."""
+    row = ck.deck_twist(make_result(twist_m=1.0e-3, speed_kmh=250.0))
+    assert row.value == pytest.approx(1.0e-3, rel=1e-9) and row.limit == 1.5e-3 and row.passed
+    assert not ck.deck_twist(make_result(twist_m=2.0e-3, speed_kmh=250.0)).passed
+    assert ck.deck_twist(make_result(twist_m=2.0e-3, speed_kmh=160.0)).passed  # 3.0 mm
+    assert ck.deck_twist(make_result(twist_m=4.0e-3, speed_kmh=100.0)).passed  # 4.5 mm
+    assert not ck.deck_twist(make_result(twist_m=4.0e-3), speed_kmh=130.0).passed
+
+
+# -- comfort ----------------------------------------------------------------------------------
+def test_car_body_acceleration_levels():
+    assert ck.car_body_acceleration(make_result(body_az=0.8)).passed
+    row = ck.car_body_acceleration(make_result(body_az=1.2))
+    assert not row.passed and row.limit == 1.0
+    assert ck.car_body_acceleration(make_result(body_az=1.2), level="good").passed
+
+
+def test_sperling_rows():
+    """1.5 Hz vertical sine of a: W = 0.896 (a_cm^3 0.325 f^2/f)^0.1 (6 s = 9 whole periods)."""
+    row = ck.sperling_index(make_result(body_az=0.5), "vertical")
+    hand = 0.896 * (50.0**3 * 0.325 * 1.5) ** 0.1
+    assert row.value == pytest.approx(hand, rel=1e-9) and row.passed
+    assert not ck.sperling_index(make_result(body_az=0.5), "vertical", limit=2.0).passed
+    assert ck.sperling_index(make_result(), "lateral").value > 0
+
+
+def test_mean_comfort_row_counts_blocks():
+    row = ck.mean_comfort(make_result(body_az=0.3, body_ay=0.1))
+    assert "1 block" in row.note and "a_x taken as 0" in row.note
+    assert row.passed
+    assert not ck.mean_comfort(make_result(body_az=3.0, body_ay=1.0)).passed
+
+
+# -- running safety ---------------------------------------------------------------------------
+@pytest.mark.parametrize(("gamma", "mu", "value"),
+                         [(70, 0.36, 1.20), (70, 0.30, 1.34), (68, 0.36, 1.12), (60, 0.30, 0.94)])
+def test_nadal_limit_values(gamma, mu, value):
+    """standards.md 5.1 [C] values, given to 2 decimals (tolerance 0.005)."""
+    assert ck.nadal_limit(gamma, mu) == pytest.approx(value, abs=5e-3)
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_derailment_quotient_pass_fail_and_wheel_order(reverse):
+    """Y/Q 0.6 passes, 1.375 fails the Nadal 1.20; lateral columns matched by name."""
+    ok = ck.derailment_quotient(make_result(y_over_q=0.6, reverse_lateral=reverse))
+    assert ok.passed and ok.value == pytest.approx(0.6, rel=1e-6)
+    assert "axle1.left" in ok.where
+    bad = ck.derailment_quotient(make_result(y_over_q=1.375, reverse_lateral=reverse))
+    assert not bad.passed and bad.limit == pytest.approx(ck.nadal_limit(70, 0.36))
+
+
+def test_derailment_quotient_sliding_mean_lowers_a_short_peak():
+    """A 2 m window at 250 km/h (29 steps) lowers the Gaussian peak (0.3 s wide) slightly."""
+    r = make_result(y_over_q=1.0)
+    inst = ck.derailment_quotient(r).value
+    mean = ck.derailment_quotient(r, window_m=2.0).value
+    assert mean < inst and mean == pytest.approx(inst, rel=0.02)
+
+
+def test_wheel_unloading():
+    ok = ck.wheel_unloading(make_result(unload=0.5))
+    assert ok.passed and ok.value == pytest.approx(0.5, rel=1e-6)
+    assert not ck.wheel_unloading(make_result(unload=0.7)).passed
+
+
+def test_prudhomme_lateral_axle_force():
+    """Limit 10 kN + P0/3 with P0 = 2 Q0 = 160 kN: 63.33 kN (tolerance 1 N)."""
+    ok = ck.lateral_axle_force(make_result(sum_y=40e3))
+    assert ok.limit == pytest.approx(10e3 + 160e3 / 3, abs=1.0)
+    assert ok.passed and ok.value == pytest.approx(40e3, rel=1e-6)
+    assert not ck.lateral_axle_force(make_result(sum_y=70e3)).passed
+    assert ck.lateral_axle_force(make_result(sum_y=70e3), alpha=0.85).limit < ok.limit
+
+
+def test_wheel_lift():
+    assert ck.wheel_lift(make_result()).passed
+    row = ck.wheel_lift(make_result(lift_m=1e-3))
+    assert not row.passed and row.value == pytest.approx(1e-3) and "10 step" in row.note
+    assert ck.wheel_lift(make_result(lift_m=1e-3), limit=5e-3).passed
+
+
+# -- all, CLI ---------------------------------------------------------------------------------
+def test_check_result_pass_case_and_fail_case():
+    good = ck.check_result(make_result())
+    assert good.passed, good.format()
+    assert len(good.rows) == 10 and not good.skipped
+    bad = ck.check_result(make_result(az_amp=4.0))
+    failed = [r.name for r in bad.rows if not r.passed]
+    assert failed == ["deck vertical acceleration"]
+    assert not bad.passed and "FAIL" in bad.format()
+    # Y = 1.5 Q0 on one wheel also overloads its axle: 120 kN > 63.3 kN (Prud'homme)
+    bad = ck.check_result(make_result(y_over_q=1.5))
+    failed = [r.name for r in bad.rows if not r.passed]
+    assert failed == ["derailment quotient Y/Q", "lateral axle force (Prud'homme)"]
+
+
+def test_check_result_skips_what_the_data_lack_and_flags_unfinished_runs():
+    table = ck.check_result(make_result(lateral=False, status="failed"))
+    skipped = [n for n, _ in table.skipped]
+    assert skipped == ["derailment quotient Y/Q", "lateral axle force (Prud'homme)"]
+    assert all(r.passed for r in table.rows) and not table.passed
+
+
+def test_cli_exit_status_and_json(tmp_path, capsys):
+    good, bad = tmp_path / "good.h5", tmp_path / "bad.h5"
+    make_result().to_hdf5(good)
+    make_result(az_amp=4.0).to_hdf5(bad)
+    assert main(["check", str(good)]) == 0
+    assert "ALL PASS" in capsys.readouterr().out
+    assert main(["check", str(bad)]) == 1
+    assert main(["check", str(bad), "--track-type", "direct"]) == 0
+    capsys.readouterr()
+    assert main(["check", str(bad), "--json"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    row = next(r for r in out["checks"] if r["name"] == "deck vertical acceleration")
+    assert row["passed"] is False and row["unit"] == "m/s2" and row["limit"] == 3.5
+
+
+def test_cli_bad_input_gives_status_2(tmp_path, capsys):
+    assert main(["check", str(tmp_path / "missing.h5")]) == 2
+    junk = tmp_path / "junk.h5"
+    junk.write_text("not hdf5")
+    assert main(["check", str(junk)]) == 2
+    assert "not a vbi3d results file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["check", str(junk), "--track-type", "gravel"])
+    assert exc.value.code == 2
+
+
+def test_end_to_end_sprung_mass_run_then_check(tmp_path):
+    """Sprung mass at 100 km/h on a 20 m span (4 modes, ~1 s): every check the data allow runs."""
+    import vbi3d
+
+    scenario = {
+        "bridge": {"source": "beam", "n_modes": 4, "damping_ratio": 0.02,
+                   "beam": {"spans_m": [20.0], "elements_per_span": 10,
+                            "section": {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 5.0,
+                                        "Iy_m4": 2.0, "Iz_m4": 10.0, "J_m4": 4.0,
+                                        "mass_kg_per_m": 15000.0,
+                                        "polar_mass_kgm2_per_m": 1.0e5}}},
+        "train": [{"model": "sprung-mass", "speed_kmh": 100.0}],
+        "analysis": {"free_vibration_s": 0.2},
+        "output": {"sections_m": [8.5, 10.0, 11.5]},
+    }
+    result = vbi3d.run(scenario)
+    assert result.success and len(result.time) < 5000
+    path = result.to_hdf5(tmp_path / "run.h5")
+    table = ck.check_result(vbi3d.load(path))
+    names = {r.name for r in table.rows}
+    assert {"deck vertical acceleration", "deck twist over 3 m",
+            "wheel unloading dQ/Q0", "wheel lift"} <= names
+    assert main(["check", str(path)]) == (0 if table.passed else 1)
