@@ -26,6 +26,7 @@ import copy
 import hashlib
 import json
 import os
+import sys
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -427,7 +428,11 @@ def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = multiprocessing.get_context("spawn")  # no fork of a threaded process
+    # fork where the platform has it (Linux): workers start at once and a script needs no
+    # ``if __name__ == "__main__":`` guard; spawn elsewhere (macOS, Windows)
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods and sys.platform.startswith(
+        "linux") else "spawn")
     pending = list(todo)
     restarts = 0
     while pending:
@@ -462,7 +467,9 @@ def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
             restarts += 1
             if restarts > retries:
                 for c in pending:
-                    errors[c.key] = "BrokenProcessPool: a worker process died"
+                    errors[c.key] = ("a worker process died (killed, out of memory, or, with "
+                                     "spawned workers, a script without an "
+                                     "'if __name__ == \"__main__\":' guard)")
                 return
 
 
