@@ -9,6 +9,8 @@ from __future__ import annotations
 import copy
 import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -239,3 +241,69 @@ def _toml(d: dict, prefix: str = "") -> str:
             name = f"{prefix}{k}"
             out += f"\n[{name}]\n" + _toml(v, name + ".")
     return out
+
+
+def test_resume_after_the_process_is_killed(tmp_path):
+    """SIGKILL of the sweeping process (no clean-up runs) after 2 cases: they are on disk,
+    and the same sweep again computes only the 3 others."""
+    import subprocess
+    import textwrap
+
+    speeds = [90.0, 100.0, 110.0, 120.0, 130.0]
+    study = tmp_path / "study"
+    script = textwrap.dedent(f"""
+        import os, signal, sys
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_post_sweep import beam_scenario
+        from vbi3d.post.sweep import sweep
+        from vbi3d.scenario import Scenario
+        n = []
+        def hook(case, row):
+            n.append(case)
+            if len(n) == 2:
+                os.kill(os.getpid(), signal.SIGKILL)
+        sweep(Scenario.from_dict(beam_scenario(), "beam.toml"), {speeds!r},
+              folder={str(study)!r}, workers=1, on_case=hook)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
+    assert proc.returncode == -9, proc.stderr.decode()
+    assert len(list((study / "cases").glob("*.json"))) == 2
+    computed = []
+    env = sweep(Scenario.from_dict(beam_scenario(), "beam.toml"), speeds, folder=study,
+                workers=1, on_case=lambda case, row: computed.append(case))
+    assert len(computed) == 3 and len(env) == 5
+    sweep(Scenario.from_dict(beam_scenario(), "beam.toml"), speeds, folder=tmp_path / "whole",
+          workers=1)
+    assert (study / "envelope.csv").read_text() == (tmp_path / "whole" / "envelope.csv").read_text()
+
+
+def _die_once(base, speed_kmh, seed, keep):
+    """A case function whose first call (over all workers) kills its worker process."""
+    import os
+
+    from vbi3d.post import sweep as module
+
+    marker = Path(os.environ["VBI3D_TEST_MARKER"])
+    try:
+        fd = os.open(marker, os.O_CREAT | os.O_EXCL)
+    except FileExistsError:
+        return module._real_run_case(base, speed_kmh, seed, keep)
+    os.close(fd)
+    os._exit(1)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="patch reaches forked workers")
+def test_lost_worker_is_replaced(beam, tmp_path, monkeypatch):
+    """A worker process that dies mid-sweep breaks the pool; the pool is restarted for the
+    cases not yet saved, and every case ends up computed exactly once."""
+    from vbi3d.post import sweep as module
+
+    monkeypatch.setenv("VBI3D_TEST_MARKER", str(tmp_path / "died"))
+    monkeypatch.setattr(module, "_real_run_case", module._run_case, raising=False)
+    monkeypatch.setattr(module, "_run_case", _die_once)
+    computed = []
+    speeds = [90.0, 100.0, 110.0, 120.0]
+    env = module.sweep(beam, speeds, folder=tmp_path / "s", workers=2,
+                       on_case=lambda case, row: computed.append(case.speed_kmh))
+    assert (tmp_path / "died").exists()
+    assert sorted(computed) == speeds and len(env) == 4
