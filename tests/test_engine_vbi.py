@@ -1,0 +1,309 @@
+"""Validation of the coupled (VBI) engine against independent answers.
+
+* Yang-Wu sprung mass crossing a simple beam vs a monolithic ODE (bridge modes + sprung mass)
+  integrated with scipy's ``solve_ivp``, and the numbers of benchmarks.md sec. 2;
+* iterative vs direct coupling, time-step convergence;
+* 2D vs 3D for a symmetric car on a centred smooth track; static twist under an eccentric load
+  at crawl speed vs ``FrameBridge.static`` and T L / (4 G J);
+* wheel lift over an isolated dip (car27, one-sided Hertz contact).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import vbi3d
+from vbi3d.config import load_toml
+from vbi3d.scenario import Scenario
+from vbi3d.solve.system import TrainRun
+from vbi3d.vehicle import Train, build_vehicle, find_model
+
+# The runs here pick time steps that resolve the modes that matter (mode 1, the vehicle), not the
+# highest bridge mode kept, which then acts quasi-statically: the engine's warning is expected.
+pytestmark = pytest.mark.filterwarnings("ignore:time step")
+
+# Yang-Wu benchmark (benchmarks.md sec. 2)
+L = 25.0
+E = 2.943e10
+I_Y = 3.81
+MU = 2303.0
+EI = E * I_Y
+M_V = 5750.0
+K_V = 1.595e6
+G = 9.81  # the sprung-mass model's gravity (its static axle load is 5750 x 9.81)
+V = 100.0 / 3.6
+
+
+def yang_wu(n_modes: int, dt: float, coupling: str = "iterative") -> dict:
+    return {
+        # lateral, torsional and axial stiffness large: the lowest modes are vertical bending
+        "bridge": {"n_modes": n_modes, "damping_ratio": 0.0, "beam": {
+            "spans_m": [L], "elements_per_span": 20,
+            "section": {"E_Pa": E, "G_Pa": 1.0e13, "A_m2": 1.0e3, "Iy_m4": I_Y, "Iz_m4": 1.0e4,
+                        "J_m4": 1.0e3, "mass_kg_per_m": MU, "polar_mass_kgm2_per_m": 1.0}}},
+        "train": [{"model": "sprung-mass", "speed_kmh": 100.0}],
+        # no approach, no free vibration: the vehicle is on the beam for 0 <= t <= L/V = 0.9 s
+        "analysis": {"interaction": "vbi", "dimension": "2d", "dt_s": dt, "coupling": coupling,
+                     "free_vibration_s": 0.0, "approach_m": 0.0},
+        "output": {"sections_m": [L / 2], "section_names": ["mid"]},
+    }
+
+
+@functools.cache
+def run_yang_wu(n_modes: int, dt: float, coupling: str = "iterative"):
+    res = vbi3d.run(yang_wu(n_modes, dt, coupling))
+    assert res.success, res.message
+    acc = next(iter(res.vehicles.values()))["acceleration"]["body.z"]
+    return res, res.sections["mid"]["uz"], acc
+
+
+@functools.cache
+def monolithic_oracle(n_modes: int):
+    """Max mid-span deflection [m] and max |sprung-mass acceleration| [m/s2] over the crossing.
+
+    Exact sine modes a_j (w = sum a_j sin(j pi x / L)), sprung-mass displacement z from its
+    static equilibrium; contact force F = M g - k (z - w(Vt)) (downward on the beam):
+        a_j'' + w_j^2 a_j = -(2 / (mu L)) F sin(j pi V t / L),     M z'' = -k (z - w(Vt)).
+    """
+    j = np.arange(1, n_modes + 1)
+    wj = (j * np.pi / L) ** 2 * np.sqrt(EI / MU)
+    n = n_modes
+
+    def rhs(t, y):
+        a, ad, z, zd = y[:n], y[n:2 * n], y[2 * n], y[2 * n + 1]
+        s = np.sin(j * np.pi * V * t / L)
+        w = s @ a
+        force = M_V * G - K_V * (z - w)
+        return np.concatenate([ad, -wj**2 * a - 2.0 / (MU * L) * force * s,
+                               [zd, -K_V * (z - w) / M_V]])
+
+    t = np.linspace(0.0, L / V, 4501)
+    sol = solve_ivp(rhs, (0.0, L / V), np.zeros(2 * n + 2), method="DOP853", rtol=1e-10,
+                    atol=1e-14, t_eval=t)
+    a = sol.y[:n]
+    s = np.sin(j[:, None] * np.pi * V * t / L)
+    w = np.sum(s * a, axis=0)
+    z_acc = -K_V * (sol.y[2 * n] - w) / M_V
+    return float(-np.min(np.sin(j * np.pi / 2) @ a)), float(np.max(np.abs(z_acc)))
+
+
+# 3 vertical modes on both sides; dt = 0.5 ms (57 steps per period of mode 1).
+# Tolerances of issue 5: 1 % (deflection), 3 % (acceleration); measured ~0.02 % and ~0.01 %.
+def test_sprung_mass_matches_monolithic_ode():
+    _, uz, acc = run_yang_wu(3, 5e-4)
+    want_uz, want_acc = monolithic_oracle(3)
+    assert -uz.min() == pytest.approx(want_uz, rel=0.01)
+    assert np.abs(acc).max() == pytest.approx(want_acc, rel=0.03)
+
+
+@pytest.mark.parametrize("n_modes, uz_mm, acc", [(1, 0.16671, 0.0101), (3, 0.16863, 0.0128)])
+def test_monolithic_oracle_reproduces_benchmark_table(n_modes, uz_mm, acc):
+    """The oracle itself vs benchmarks.md sec. 2 (5 and 3 digits given)."""
+    got_uz, got_acc = monolithic_oracle(n_modes)
+    assert got_uz * 1e3 == pytest.approx(uz_mm, abs=1e-5)
+    assert got_acc == pytest.approx(acc, abs=1e-4)
+
+
+def test_sprung_mass_benchmark_ten_modes():
+    """benchmarks.md sec. 2, 10 modes: 0.16897 mm (0.5 %, the table's 10-mode modal ODE vs
+    FE modes and Newmark at 0.5 ms) and 0.0124 m/s2 (3 %, the table gives 3 digits)."""
+    res, uz, acc = run_yang_wu(11, 5e-4)  # the 11 lowest modes hold 10 vertical ones
+    assert res["bridge/modal/types"].tolist().count("vertical") == 10
+    assert -uz.min() * 1e3 == pytest.approx(0.16897, rel=0.005)
+    assert res.time[np.argmin(uz)] == pytest.approx(0.442, abs=0.002)
+    assert np.abs(acc).max() == pytest.approx(0.0124, rel=0.03)
+    # no lift-off: minimum contact force / (M g) = 0.9987 (benchmarks.md sec. 2)
+    ratio = res["contact/vertical"][:, 0] / res["contact/static_vertical"][0]
+    assert ratio.min() == pytest.approx(0.9987, abs=5e-4)
+
+
+def test_iterative_and_direct_coupling_agree():
+    """Same step equations, solved by Aitken iteration (tolerance 1e-8) or one linear solve:
+    the histories agree to 1e-6 of their maxima (issue 5)."""
+    it, uz_i, acc_i = run_yang_wu(3, 1e-3, "iterative")
+    di, uz_d, acc_d = run_yang_wu(3, 1e-3, "direct")
+    assert di["solver/iterations"][1:].max() == 1
+    assert it["solver/iterations"][1:].max() > 1
+    np.testing.assert_allclose(uz_i, uz_d, rtol=0, atol=1e-6 * np.abs(uz_d).max())
+    np.testing.assert_allclose(acc_i, acc_d, rtol=0, atol=1e-6 * np.abs(acc_d).max())
+    np.testing.assert_allclose(it["contact/vertical"], di["contact/vertical"], rtol=1e-6)
+
+
+def test_halving_the_time_step_changes_maxima_little():
+    """dt = 1 ms -> 0.5 ms: maxima of mid-span deflection and sprung-mass acceleration change
+    by < 0.5 % (issue 5)."""
+    _, uz1, acc1 = run_yang_wu(3, 1e-3)
+    _, uz2, acc2 = run_yang_wu(3, 5e-4)
+    assert uz1.min() == pytest.approx(uz2.min(), rel=0.005)
+    assert np.abs(acc1).max() == pytest.approx(np.abs(acc2).max(), rel=0.005)
+
+
+# ----------------------------------------------------------------------------------------------
+# 2D vs 3D, eccentric track
+# ----------------------------------------------------------------------------------------------
+BOX = {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 8.0, "Iy_m4": 8.0, "Iz_m4": 30.0, "J_m4": 10.0,
+       "mass_kg_per_m": 20000.0, "polar_mass_kgm2_per_m": 3.0e5}
+
+
+def test_2d_and_3d_agree_for_a_symmetric_car_on_a_centred_track():
+    """ICE-3 trailer car (car15), smooth centred track: the 3D run excites no lateral or
+    torsional mode and gives the 2D vertical response (to the iteration tolerance; 1e-6)."""
+    out = {}
+    for dim in ("2d", "3d"):
+        sc = {"bridge": {"max_frequency_hz": 40.0, "damping_ratio": 0.02, "beam": {
+                  "spans_m": [30.0], "elements_per_span": 12, "section": BOX}},
+              "train": [{"model": "ice3-trailer-car", "speed_kmh": 250.0}],
+              "analysis": {"interaction": "vbi", "dimension": dim, "dt_s": 2e-3,
+                           "free_vibration_s": 0.2, "approach_m": 5.0},
+              "output": {"sections_m": [15.0], "section_names": ["mid"]}}
+        res = vbi3d.run(sc)
+        assert res.success, res.message
+        out[dim] = res
+    r2, r3 = out["2d"], out["3d"]
+    assert set(r3["bridge/modal/types"]) >= {"vertical", "lateral", "torsional"}
+    uz2, uz3 = r2.sections["mid"]["uz"], r3.sections["mid"]["uz"]
+    np.testing.assert_allclose(uz3, uz2, rtol=0, atol=1e-6 * np.abs(uz2).max())
+    assert np.abs(r3.sections["mid"]["rx"]).max() < 1e-12
+    assert np.abs(r3.sections["mid"]["uy"]).max() < 1e-12
+    a2 = next(iter(r2.vehicles.values()))["acceleration"]
+    a3 = next(iter(r3.vehicles.values()))["acceleration"]
+    for dof in ("body.z", "body.pitch", "bogie1.z", "bogie2.pitch"):
+        np.testing.assert_allclose(a3[dof], a2[dof], rtol=0, atol=1e-6 * np.abs(a2[dof]).max())
+    # the 2D wheel load is the sum of the left and right wheels of the axle
+    q3 = r3["contact/vertical"]
+    np.testing.assert_allclose(q3[:, 0::2] + q3[:, 1::2], r2["contact/vertical"], rtol=1e-6)
+
+
+def test_eccentric_loads_at_crawl_speed_give_the_static_twist():
+    """Two axles on a track at e = 2 m, 1 m/s over a 10 m span (alpha = v/(2 f1 L) ~ 0.003):
+    mid-span twist and deflection when the axles straddle mid-span equal FrameBridge.static
+    under the axle loads and their moments -P e (all vertical and torsional modes of the
+    4-element frame are kept, so the modal static solution is the FE one); 0.5 % covers the
+    dynamic increment of order alpha.  One load (the front axle at a = 2 m, the rear one still
+    off the span): torque T = -P e at a twists mid-span by T a / (2 G J) (closed form for a bar
+    fixed in torsion at both ends; exact at the nodes of linear torsion elements)."""
+    span, e, P, GJ = 10.0, 2.0, 1.0e5, 1.5e10 * 0.5
+    sc = Scenario.from_dict({
+        "bridge": {"max_frequency_hz": 1.0e6, "mode_types": ["vertical", "torsional"],
+                   "damping_ratio": 0.05, "beam": {
+                       "spans_m": [span], "elements_per_span": 4,
+                       "section": dict(BOX, Iy_m4=2.0, J_m4=0.5, mass_kg_per_m=1.0e4,
+                                       polar_mass_kgm2_per_m=5.0e4)}},
+        "track": [{"name": "T1", "eccentricity_m": e, "height_m": 0.5}],
+        "train": [{"speed_kmh": 3.6, "axle_positions_m": [0.0, 2.5], "axle_loads_N": [P, P]}],
+        "analysis": {"interaction": "moving-load", "dimension": "3d", "dt_s": 0.05,
+                     "free_vibration_s": 0.0, "approach_m": 0.0},
+        "output": {"sections_m": [span / 2], "section_names": ["mid"]},
+    })
+    res = vbi3d.run(sc)
+    assert res.success, res.message
+    frame = sc.bridge.frame
+    node = int(np.argmin(np.abs(frame.x - span / 2)))
+    x_axles = res["contact/x"][:, [0, 2]]  # left wheel of each axle (3D: two wheels per axle)
+    for front in (2.0, span / 2, span / 2 + 1.25):
+        i = int(np.argmin(np.abs(x_axles[:, 0] - front)))
+        assert x_axles[i, 0] == pytest.approx(front, abs=1e-9)
+        load = sum(frame.point_load(x, Fz=-P, Mx=-P * e) for x in x_axles[i] if 0 <= x <= span)
+        u = frame.static(load)
+        assert res.sections["mid"]["rx"][i] == pytest.approx(u[6 * node + 3], rel=0.005)
+        assert res.sections["mid"]["uz"][i] == pytest.approx(u[6 * node + 2], rel=0.005)
+        if front == 2.0:
+            assert res.sections["mid"]["rx"][i] == pytest.approx(-P * e * front / (2 * GJ),
+                                                                 rel=0.005)
+
+
+# ----------------------------------------------------------------------------------------------
+# wheel lift
+# ----------------------------------------------------------------------------------------------
+class IsolatedDip:
+    """A cosine dip of both rails, z = -D/2 (1 - cos(2 pi (x - x0) / lam)) on [x0, x0 + lam]
+    (the irregularity contract of docs/architecture.md: rails(x) -> values, slopes)."""
+
+    is_zero = False
+
+    def __init__(self, x0: float, length: float, depth: float):
+        self.x0, self.length, self.depth = x0, length, depth
+
+    def rails(self, x):
+        x = np.asarray(x, dtype=float)
+        k = 2 * np.pi / self.length
+        on = (x >= self.x0) & (x <= self.x0 + self.length)
+        z = np.where(on, -0.5 * self.depth * (1 - np.cos(k * (x - self.x0))), 0.0)
+        dz = np.where(on, -0.5 * self.depth * k * np.sin(k * (x - self.x0)), 0.0)
+        zero = np.zeros_like(x)
+        return np.stack([z, z, zero, zero]), np.stack([dz, dz, zero, zero])
+
+
+SPEED_LIFT = 200.0 / 3.6
+
+
+@functools.cache
+def _car27():
+    """The ICE-3 trailer car's data on the 27-DOF template (wheelsets on one-sided Hertz
+    springs)."""
+    params = load_toml(find_model("ice3-trailer-car"))["parameters"]
+    return build_vehicle("car27", params, dimension="3d", name="ice3-27")
+
+
+def _over_dip(depth: float):
+    sc = Scenario.from_dict({
+        "bridge": {"max_frequency_hz": 40.0, "damping_ratio": 0.02, "beam": {
+            "spans_m": [15.0], "elements_per_span": 8, "section": dict(BOX, Iy_m4=4.0)}},
+        "train": [{"speed_kmh": 200.0, "axle_positions_m": [0.0], "axle_loads_N": [1.0]}],
+        # 0.2 ms: about 30 steps per period of the wheelsets on their Hertz springs (~170 Hz)
+        "analysis": {"interaction": "vbi", "dimension": "3d", "dt_s": 2e-4,
+                     "free_vibration_s": 0.0, "approach_m": 2.0},
+        "output": {"sections_m": [7.5], "section_names": ["mid"]},
+    })
+    track = dataclasses.replace(sc.tracks[0], irregularity=IsolatedDip(5.0, 2.0, depth))
+    run = TrainRun(train=Train("car27", (_car27(),)), track=track.name, speed=SPEED_LIFT,
+                   name="t")
+    res = vbi3d.run(dataclasses.replace(sc, tracks=(track,), runs=(run,)))
+    assert res.success, res.message
+    return res
+
+
+def test_wheel_lifts_over_a_deep_dip():
+    """A 10 mm dip 2 m long at 200 km/h asks the rail to accelerate downwards at
+    V^2 (D/2) (2 pi / lam)^2 = 152 m/s2 at its start, while a free wheelset can only fall at
+    Q_axle / m_wheelset = 65 m/s2: the wheels lift, the result says so, and the contact force
+    is zero while a wheel is lifted and never tensile."""
+    car = _car27()
+    res = _over_dip(0.010)
+    lifted = res["contact/lifted"]
+    q = res["contact/vertical"]
+    q0 = res["contact/static_vertical"]
+    x = res["contact/x"]
+    gap = res["contact/gap"]
+    assert lifted.any(axis=0).all()  # every wheel of the car lifts
+    assert np.all(q[lifted] == 0.0)
+    assert q.min() >= -1e-9 * q0.max()
+    assert np.all(gap[lifted] >= 0.0)  # lifted: the wheel is above the rail
+    # each wheel first lifts in the falling half of the dip (where the rail's downward
+    # acceleration is largest)
+    first = np.argmax(lifted, axis=0)
+    assert np.all(x[first, np.arange(x.shape[1])] >= 5.0)
+    assert np.all(x[first, np.arange(x.shape[1])] <= 6.0)  # in the dip's falling half
+    # while both wheels of axle 1 are off, wheelset 1 falls at Q_axle / m_w (the change of the
+    # primary spring forces over the lift height is a few %: 5 %)
+    both = lifted[:, 0] & lifted[:, 1]
+    a_ws = next(iter(res.vehicles.values()))["acceleration"]["ws1.z"][both]
+    q_axle = car.static_axle_loads()[0]
+    assert np.median(a_ws) == pytest.approx(-q_axle / 2400.0, rel=0.05)
+    summary = res.summary()
+    assert summary["wheel_lift_steps"] > 0
+    assert summary["max_lift_m"] > 0.0
+    assert summary["min_wheel_load_ratio"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_no_lift_over_a_shallow_dip():
+    """2 mm (rail acceleration 30 m/s2 < 65 m/s2): the wheels stay on the rail."""
+    res = _over_dip(0.002)
+    assert not res["contact/lifted"].any()
+    assert res["contact/vertical"].min() > 0.0
+    assert res.summary()["wheel_lift_steps"] == 0
