@@ -220,6 +220,9 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
                 train = load_train(model, parameters=params.data if params else None,
                                    dimension=dimension)
             except InputError as exc:
+                key = _override_key(exc, params)
+                if key is not None:  # a bad override: name the scenario file and its key
+                    raise params.error(key[0], f"{key[1]} (model {model!r})") from None
                 if exc.source:
                     raise
                 raise t.error("model", str(exc).lstrip(": ")) from None
@@ -243,3 +246,13 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
         ))
         t.finish()
     return runs
+
+
+def _override_key(exc: InputError, params: Table | None):
+    """(key, message) when a model's error is about a key the scenario overrides."""
+    import re
+
+    m = re.search(r'key "([^"]+)": (.*)$', str(exc), re.S)
+    if params is None or m is None or m.group(1) not in params.data:
+        return None
+    return m.group(1), m.group(2)
