@@ -459,8 +459,8 @@ def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
                         continue
                     finished(case, out)
                     pending.remove(case)
-        except BaseException:  # Ctrl-C: finished cases are saved; drop the rest
-            pool.shutdown(wait=False, cancel_futures=True)
+        except BaseException:  # Ctrl-C: finished cases are saved; stop the workers now
+            _terminate(pool)
             raise
         pool.shutdown(wait=True, cancel_futures=True)
         if broken:
@@ -471,6 +471,15 @@ def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
                                      "spawned workers, a script without an "
                                      "'if __name__ == \"__main__\":' guard)")
                 return
+
+
+def _terminate(pool) -> None:
+    """Stop a pool's workers at once (a worker inside a compiled kernel would otherwise finish
+    its case, and then the next one already queued, before the process can exit)."""
+    for p in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            p.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _run_dask(address, base, todo, keep, finished, errors, digest) -> None:
