@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 
 import numpy as np
 import pytest
@@ -20,7 +21,9 @@ from scipy.integrate import solve_ivp
 import vbi3d
 from vbi3d.config import load_toml
 from vbi3d.scenario import Scenario
-from vbi3d.solve.system import TrainRun
+from vbi3d.solve.engine import integrate
+from vbi3d.solve.result import build_result
+from vbi3d.solve.system import TrainRun, build_system
 from vbi3d.vehicle import Train, build_vehicle, find_model
 
 # The runs here pick time steps that resolve the modes that matter (mode 1, the vehicle), not the
@@ -250,20 +253,33 @@ def _car27():
     return build_vehicle("car27", params, dimension="3d", name="ice3-27")
 
 
-def _over_dip(depth: float):
+def _over_dip(depth: float, contact_damping: float = 0.0, reference_loop: bool = False,
+              dt: float = 2e-4):
     sc = Scenario.from_dict({
         "bridge": {"max_frequency_hz": 40.0, "damping_ratio": 0.02, "beam": {
             "spans_m": [15.0], "elements_per_span": 8, "section": dict(BOX, Iy_m4=4.0)}},
         "train": [{"speed_kmh": 200.0, "axle_positions_m": [0.0], "axle_loads_N": [1.0]}],
         # 0.2 ms: about 30 steps per period of the wheelsets on their Hertz springs (~170 Hz)
-        "analysis": {"interaction": "vbi", "dimension": "3d", "dt_s": 2e-4,
+        "analysis": {"interaction": "vbi", "dimension": "3d", "dt_s": dt,
                      "free_vibration_s": 0.0, "approach_m": 2.0},
         "output": {"sections_m": [7.5], "section_names": ["mid"]},
     })
     track = dataclasses.replace(sc.tracks[0], irregularity=IsolatedDip(5.0, 2.0, depth))
-    run = TrainRun(train=Train("car27", (_car27(),)), track=track.name, speed=SPEED_LIFT,
-                   name="t")
-    res = vbi3d.run(dataclasses.replace(sc, tracks=(track,), runs=(run,)))
+    car = _car27()
+    if contact_damping:
+        params = dict(load_toml(find_model("ice3-trailer-car"))["parameters"],
+                      contact_c_Ns_m=contact_damping)
+        car = build_vehicle("car27", params, dimension="3d", name="ice3-27-damped")
+    run = TrainRun(train=Train("car27", (car,)), track=track.name, speed=SPEED_LIFT, name="t")
+    sc = dataclasses.replace(sc, tracks=(track,), runs=(run,))
+    if reference_loop:
+        # the reference NumPy loop of engine.py (the compiled kernel, where there is one, is
+        # meant to mirror it)
+        system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+        kw = {"compiled": False} if "compiled" in inspect.signature(integrate).parameters else {}
+        res = build_result(system, integrate(system, **kw), sc)
+    else:
+        res = vbi3d.run(sc)
     assert res.success, res.message
     return res
 
@@ -307,3 +323,18 @@ def test_no_lift_over_a_shallow_dip():
     assert not res["contact/lifted"].any()
     assert res["contact/vertical"].min() > 0.0
     assert res.summary()["wheel_lift_steps"] == 0
+
+
+def test_damped_contact_lifts_and_lands_without_chatter():
+    """With wheel-rail damping (2e4 N s/m per wheel) a wheel below the rail but leaving it fast
+    is pulled by its contact: it must stay open rather than be closed (gap < 0) and opened
+    (tension) over and over -- that stopped the run with "contact set did not settle" before
+    the fix in engine._update_contacts.  The run finishes, the wheels lift and land, and the
+    contact force is zero while lifted and never tensile."""
+    res = _over_dip(0.010, contact_damping=2.0e4, reference_loop=True, dt=5e-4)
+    lifted = res["contact/lifted"]
+    q = res["contact/vertical"]
+    assert lifted.any(axis=0).all()
+    assert (~lifted[-1]).any() or (np.diff(lifted.astype(int), axis=0) < 0).any()  # landings
+    assert np.all(q[lifted] == 0.0)
+    assert q.min() >= -1e-9 * res["contact/static_vertical"].max()

@@ -235,11 +235,14 @@ def _update_contacts(unit, u1, ud1, r, rd, system) -> bool:
         if not c.one_sided:
             continue
         gap = c.w @ full_u
+        # the force the contact carries (or would carry) now; with contact damping a wheel
+        # below the rail but leaving it fast pulls: it stays open (closing on gap < 0 alone
+        # opened and closed it again and again, "contact set did not settle")
+        force_on_wheel = -c.k * gap - c.c * (c.w @ full_v)
         if j in open_now:
-            if gap < 0.0:
+            if gap < 0.0 and force_on_wheel > 0.0:
                 new_open.discard(j)
         else:
-            force_on_wheel = -c.k * gap - c.c * (c.w @ full_v)
             if force_on_wheel < 0.0:
                 new_open.add(j)
     if new_open != open_now:
