@@ -101,7 +101,7 @@ def _parse(root: Table, data: dict, bridge) -> Scenario:
         dimension=a.str("dimension", "3d", choices=("3d", "2d")),
         dt=a.float("dt_s", None, positive=True),
         free_vibration=a.float("free_vibration_s", 1.0, nonnegative=True),
-        approach=a.float("approach_m", 10.0, nonnegative=True),
+        approach=a.float("approach_m", 25.0, nonnegative=True),
         beta=a.float("newmark_beta", 0.25, positive=True),
         gamma=a.float("newmark_gamma", 0.5, minimum=0.5),
         coupling=a.str("coupling", "iterative", choices=("iterative", "direct")),

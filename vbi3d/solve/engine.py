@@ -31,8 +31,9 @@ __all__ = ["integrate", "StepFailure", "RawHistory"]
 class StepFailure(RuntimeError):
     """A step did not converge (carries the step, time and residual)."""
 
-    def __init__(self, step: int, time: float, residual: float, message: str):
+    def __init__(self, step: int, time: float, residual: float, message: str, history=None):
         self.step, self.time, self.residual = step, time, residual
+        self.history = history
         super().__init__(message)
 
 
@@ -56,16 +57,56 @@ class RawHistory:
 
 
 def _initial_state(system: CoupledSystem):
-    d = system.n_dofs
-    u = np.zeros(d)
+    """Static equilibrium of every vehicle on its rails at t = 0 (bridge at rest)."""
+    u = np.zeros(system.n_dofs)
+    r0 = system.irr[0][0]
     for unit in system.units:
-        if unit.model.n_dofs:
-            u[unit.dofs] = unit.model.static_displacement()
+        model = unit.model
+        n = model.n_dofs
+        if n:
+            K = model.K.toarray()
+            rhs = model.gravity[:n] - K[:n, n:] @ r0[unit.inputs]
+            u[unit.dofs] = np.linalg.solve(K[:n, :n], rhs)
     return u
 
 
-def integrate(system: CoupledSystem, progress=None) -> RawHistory:
-    """Run the time loop (reference NumPy implementation)."""
+def integrate(system: CoupledSystem, progress=None, *, compiled: bool = True) -> RawHistory:
+    """Run the time loop: the compiled kernel (default) or the reference NumPy loop."""
+    if compiled:
+        from vbi3d.solve import kernel
+
+        if kernel.AVAILABLE:
+            h = _start(system)
+            h.status, h.message = kernel.run_compiled(system, h, progress)
+            if h.status == "failed":
+                raise StepFailure(h.steps_done, float(system.time[min(h.steps_done,
+                                  system.n_steps - 1)]), np.nan, h.message, h)
+            return h
+    return _integrate_numpy(system, progress)
+
+
+def _start(system: CoupledSystem) -> RawHistory:
+    """History arrays with step 0 filled: vehicles in static equilibrium, bridge at rest."""
+    n, w, m, d = system.n_steps, system.n_inputs, system.bridge.n_modes, system.n_dofs
+    h = RawHistory(
+        q=np.zeros((n, m)), qd=np.zeros((n, m)), qa=np.zeros((n, m)),
+        u=np.zeros((n, d)), ua=np.zeros((n, d)), P=np.zeros((n, w)), r=np.zeros((n, w)),
+        iterations=np.zeros(n, dtype=np.int32), lifted=np.zeros((n, w), dtype=bool),
+        gap=np.zeros((n, w)),
+    )
+    r_irr = system.irr[0]
+    u = _initial_state(system)
+    h.u[0] = u
+    h.r[0] = r_irr[0]
+    for unit in system.units:
+        full = np.concatenate([u[unit.dofs], r_irr[0, unit.inputs]])
+        h.P[0, unit.inputs] = unit.model.rail_forces(full)
+    h.steps_done = 1
+    return h
+
+
+def _integrate_numpy(system: CoupledSystem, progress=None) -> RawHistory:
+    """The reference NumPy loop."""
     nm = system.newmark
     c0, c1, c2, c3, c4, c5 = nm.c
     a = system.analysis
@@ -75,23 +116,13 @@ def integrate(system: CoupledSystem, progress=None) -> RawHistory:
     two_zw = 2.0 * np.asarray(bridge.damping) * omega
     kb = omega**2 + c1 * two_zw + c0
 
-    h = RawHistory(
-        q=np.zeros((n, m)), qd=np.zeros((n, m)), qa=np.zeros((n, m)),
-        u=np.zeros((n, d)), ua=np.zeros((n, d)), P=np.zeros((n, w)), r=np.zeros((n, w)),
-        iterations=np.zeros(n, dtype=np.int32), lifted=np.zeros((n, w), dtype=bool),
-        gap=np.zeros((n, w)),
-    )
+    h = _start(system)
     r_irr, rd_irr, ra_irr = system.irr
     vx = system.input_vx
-    u = _initial_state(system)
+    u = h.u[0].copy()
     ud = np.zeros(d)
     ua = np.zeros(d)
     q, qd, qa = np.zeros(m), np.zeros(m), np.zeros(m)
-    h.u[0] = u
-    h.r[0] = r_irr[0]
-    for unit in system.units:
-        h.P[0, unit.inputs] = unit.model.rail_forces(np.concatenate([u[unit.dofs], r_irr[0, unit.inputs]]))
-    h.steps_done = 1
     contact_units = [unit for unit in system.units if unit.model.contacts and a.interaction == "vbi"]
 
     for step in range(1, n):

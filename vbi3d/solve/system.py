@@ -89,7 +89,8 @@ class Analysis:
     free_vibration : float
         Time computed after the last axle has left the bridge [s].
     approach : float
-        Distance the first axle runs on the approach track before the bridge [m].
+        Distance the first axle runs on the approach track before the bridge [m]; at least the
+        irregularity run-in (20 m by default), so the profile is fully developed on the bridge.
     beta, gamma : float
         Newmark parameters.
     coupling : {"iterative", "direct"}
@@ -104,7 +105,7 @@ class Analysis:
     dimension: str = "3d"
     dt: float | None = None
     free_vibration: float = 1.0
-    approach: float = 10.0
+    approach: float = 25.0
     beta: float = 0.25
     gamma: float = 0.5
     coupling: str = "iterative"
@@ -285,8 +286,7 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
     x = np.empty((n_steps, len(inputs)))
     for i, inp in enumerate(inputs):
         x[:, i] = inp["x_at_zero"] + inp["vx"] * time
-    tracks = [_with_profile(track, x[:, [i["track"] == k for i in inputs]])
-              for k, track in enumerate(tracks)]
+    tracks = [_with_profile(track, k, inputs, x) for k, track in enumerate(tracks)]
     irr = _irregularity_under_wheels(tracks, runs, inputs, x, dt)
 
     system = CoupledSystem(
@@ -315,12 +315,28 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
     return system
 
 
-def _with_profile(track: TrackSetup, x_track: np.ndarray) -> TrackSetup:
-    """Build a track's irregularity from its factory over the stretch its wheels cover."""
+def _with_profile(track: TrackSetup, k: int, inputs: list, x: np.ndarray) -> TrackSetup:
+    """Build a track's irregularity from its factory so that every train starts on smooth
+    track: the profile begins (with its run-in taper) just ahead of the leading axle of the
+    trains running towards +x, and ends likewise ahead of those running towards -x."""
     irr = track.irregularity
-    if irr is None or hasattr(irr, "rails") or x_track.size == 0:
+    if irr is None or hasattr(irr, "rails"):
         return track
-    return replace(track, irregularity=irr(float(x_track.min()) - 1.0, float(x_track.max()) + 1.0))
+    cols = [i for i, inp in enumerate(inputs) if inp["track"] == k]
+    if not cols:  # no train on this track
+        return replace(track, irregularity=None)
+    fwd = [x[0, i] for i in cols if inputs[i]["vx"] > 0]
+    back = [x[0, i] for i in cols if inputs[i]["vx"] < 0]
+    x_start = max(fwd) if fwd else float(x[:, cols].min()) - 1.0
+    x_end = min(back) if back else float(x[:, cols].max()) + 1.0
+    if not x_end > x_start:  # trains start side by side: cover everything instead
+        x_start, x_end = float(x[:, cols].min()) - 1.0, float(x[:, cols].max()) + 1.0
+    profile = irr(float(x_start), float(x_end))
+    if back and profile.taper.run_out <= 0.0:
+        profile = replace(profile, taper=replace(profile.taper, run_out=profile.taper.run_in))
+    if not profile.is_zero:
+        profile = profile.sampled()  # Hermite tables: the fast path for millions of points
+    return replace(track, irregularity=profile)
 
 
 def _half_gauge(model, axle: int) -> float:
@@ -332,36 +348,35 @@ def _half_gauge(model, axle: int) -> float:
 
 def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
     """Irregularity (r, dr/dt, d2r/dt2) under every rail input at every step, in the vehicle
-    frame: the wheel's rail for vertical inputs, plus hunting for lateral ones."""
+    frame: the wheel's rail for vertical inputs (2D: the mean of the two rails), the lateral
+    rail position times the train direction for lateral ones, plus hunting."""
     n, w = x.shape
     r = np.zeros((n, w))
     rd = np.zeros((n, w))
-    ra = np.zeros((n, w))
-    for i, inp in enumerate(inputs):
-        track = tracks[inp["track"]]
-        run = runs[inp["run"]]
-        xi = x[:, i]
+    for k, track in enumerate(tracks):
         irr = track.irregularity
-        if irr is not None and not irr.is_zero:
-            values, slopes = irr.rails(xi)
+        sel = [i for i, inp in enumerate(inputs) if inp["track"] == k]
+        if irr is None or irr.is_zero or not sel:
+            continue
+        values, slopes = irr.rails(x[:, sel])  # (4, n, len(sel)), rails z_L, z_R, y_L, y_R
+        for col, i in enumerate(sel):
+            inp = inputs[i]
             if inp["vertical"]:
-                row = 0 if inp["side"] >= 0 else 1  # z_left / z_right (2D: mean of the two)
-                if inp["side"] == 0:
-                    val, slope = 0.5 * (values[0] + values[1]), 0.5 * (slopes[0] + slopes[1])
-                else:
-                    val, slope = values[row], slopes[row]
+                rows = (0, 1) if inp["side"] == 0 else ((0,) if inp["side"] > 0 else (1,))
+                weight = 1.0 / len(rows)
             else:
-                row = 2 if inp["side"] > 0 else 3
-                val, slope = inp["sign"] * values[row], inp["sign"] * slopes[row]
-            r[:, i] = val
-            rd[:, i] = inp["vx"] * slope
+                rows, weight = ((2,) if inp["side"] > 0 else (3,)), inp["sign"]
+            r[:, i] = weight * sum(values[j][:, col] for j in rows)
+            rd[:, i] = inp["vx"] * weight * sum(slopes[j][:, col] for j in rows)
+    for i, inp in enumerate(inputs):
+        run = runs[inp["run"]]
         if not inp["vertical"] and run.hunting_amplitude > 0:
-            # the wheelset's lateral motion relative to the track, in the vehicle frame
-            s = (xi - xi[0]) * np.sign(inp["vx"])  # distance run
+            # kinematic hunting of the wheelset relative to the track (vehicle frame)
+            s = (x[:, i] - x[0, i]) * np.sign(inp["vx"])  # distance run
             k = 2 * np.pi / run.hunting_wavelength
             r[:, i] += run.hunting_amplitude * np.sin(k * s)
             rd[:, i] += run.hunting_amplitude * k * abs(inp["vx"]) * np.cos(k * s)
-        ra[:, i] = np.gradient(rd[:, i], dt) if n > 2 else 0.0
+    ra = np.gradient(rd, dt, axis=0) if n > 2 else np.zeros_like(rd)
     return r, rd, ra
 
 

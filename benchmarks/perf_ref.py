@@ -1,0 +1,102 @@
+"""The reference performance problem of issue 5.
+
+20 cars with wheelset DOFs (27 each, one-sided Hertz contact) over ten 32 m simply supported
+spans modelled with 100 modes (vertical, lateral, torsional), eccentric track, FRA class 6
+random irregularities, 300 km/h, dt = 1 ms, until the train has left the bridge.
+
+Prints the timings and, last, one JSON line: wall_s (the time loop), steps, steps_per_s,
+iterations_per_step, compile_s (JIT compilation on first use; 0 when the cache is warm),
+setup_s (building the system: modes, condensation, irregularity under every wheel).
+
+    python benchmarks/perf_ref.py [--numpy] [--cars N] [--modes M]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+
+def scenario(n_cars: int, n_modes: int) -> dict:
+    return {
+        "bridge": {
+            "n_modes": n_modes,
+            "damping_ratio": 0.02,
+            "beam": {
+                "spans_m": [32.0] * 10,
+                "elements_per_span": 16,
+                "section": {
+                    "E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 8.0, "Iy_m4": 8.0, "Iz_m4": 30.0,
+                    "J_m4": 10.0, "mass_kg_per_m": 2.0e4, "polar_mass_kgm2_per_m": 3.0e5,
+                },
+            },
+        },
+        "track": [{"name": "T1", "eccentricity_m": 2.5, "height_m": 1.0}],
+        "train": [{"model": "ktx-power-car", "track": "T1", "speed_kmh": 300.0}],
+        "irregularity": {"kind": "fra-psd", "fra_class": 6, "seed": 1},
+        "analysis": {"dt_s": 1e-3, "free_vibration_s": 0.0, "approach_m": 0.0},
+        "output": {"sections_m": [16.0, 176.0]},
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--numpy", action="store_true", help="time the reference NumPy loop")
+    ap.add_argument("--cars", type=int, default=20)
+    ap.add_argument("--modes", type=int, default=100)
+    args = ap.parse_args()
+
+    from vbi3d.scenario import Scenario
+    from vbi3d.solve import kernel
+    from vbi3d.solve.engine import integrate
+    from vbi3d.solve.system import build_system
+    from vbi3d.vehicle.train import Train
+
+    t0 = time.perf_counter()
+    sc = Scenario.from_dict(scenario(args.cars, args.modes), source="perf_ref")
+    run = sc.runs[0]
+    car = run.train.units[0]
+    train = Train(f"{args.cars} x {car.name}", (car,) * args.cars)
+    runs = [type(run)(**{**run.__dict__, "train": train})]
+    system = build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
+    setup_s = time.perf_counter() - t0
+    types = {t: sc.bridge.types.count(t) for t in set(sc.bridge.types)}
+    print(f"modes: {sc.bridge.n_modes} {types}, f_max = {max(sc.bridge.frequencies):.1f} Hz")
+    print(f"vehicles: {args.cars} x {car.n_dofs} DOFs, {system.n_inputs} rail inputs, "
+          f"{sum(len(u.model.contacts) for u in system.units)} contacts")
+    print(f"steps: {system.n_steps}, dt = {system.newmark.dt} s, setup {setup_s:.2f} s")
+
+    compile_s = 0.0
+    if not args.numpy:
+        # compile (or load from the cache) on a two-step copy of the problem
+        t0 = time.perf_counter()
+        short = build_system(sc.bridge, list(sc.tracks), runs,
+                             sc.analysis.__class__(**{**sc.analysis.__dict__,
+                                                      "free_vibration": 0.0}))
+        short.time, short.x = short.time[:3], short.x[:3]
+        short.irr = tuple(a[:3] for a in short.irr)
+        integrate(short, compiled=True)
+        compile_s = time.perf_counter() - t0
+        print(f"JIT compile / cache load: {compile_s:.2f} s (numba {kernel.numba.__version__})")
+    t0 = time.perf_counter()
+    h = integrate(system, compiled=not args.numpy)
+    wall = time.perf_counter() - t0
+    steps = system.n_steps - 1
+    it = float(np.mean(h.iterations[1:]))
+    lifted = int(h.lifted.any(axis=1).sum())
+    print(f"time loop: {wall:.3f} s, {steps / wall:,.0f} steps/s, {it:.2f} iterations/step, "
+          f"wheel lift in {lifted} steps, status {h.status}")
+    print(json.dumps({
+        "wall_s": round(wall, 4), "steps": steps, "steps_per_s": round(steps / wall, 1),
+        "iterations_per_step": round(it, 3), "compile_s": round(compile_s, 3),
+        "setup_s": round(setup_s, 3), "engine": "numpy" if args.numpy else "numba",
+        "threads": os.environ.get("NUMBA_NUM_THREADS", "1"),
+    }))
+
+
+if __name__ == "__main__":
+    main()
