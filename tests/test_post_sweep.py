@@ -25,7 +25,7 @@ SPACING = 10.0  # axle spacing d [m]
 LOAD = 1.7e5  # [N]
 
 
-def beam_scenario(n_axles: int = 6) -> dict:
+def beam_scenario(n_axles: int = 4) -> dict:
     return {
         "bridge": {
             "n_modes": 4,
@@ -40,8 +40,8 @@ def beam_scenario(n_axles: int = 6) -> dict:
         },
         "train": [{"axle_positions_m": [SPACING * i for i in range(n_axles)],
                    "axle_loads_N": [LOAD] * n_axles, "speed_kmh": 100.0}],
-        "analysis": {"interaction": "moving-load", "dimension": "2d", "dt_s": 2e-3,
-                     "free_vibration_s": 0.2},
+        "analysis": {"interaction": "moving-load", "dimension": "2d", "dt_s": 4e-3,
+                     "free_vibration_s": 0.1, "approach_m": 10.0},
         "output": {"sections_m": [10.0], "section_names": ["mid"]},
     }
 
@@ -55,9 +55,21 @@ def rough_scenario() -> dict:
     return d
 
 
+SPEEDS = [90.0, 100.0, 110.0, 120.0, 130.0]
+
+
 @pytest.fixture(scope="module")
 def beam():
     return Scenario.from_dict(beam_scenario(), "beam.toml")
+
+
+@pytest.fixture(scope="module")
+def whole(beam, tmp_path_factory):
+    """An uninterrupted study of SPEEDS (the reference of the resume tests)."""
+    folder = tmp_path_factory.mktemp("whole")
+    env = sweep(beam, SPEEDS, folder=folder, workers=1)
+    assert len(env) == 5 and list(env["speed_kmh"]) == SPEEDS
+    return env, (folder / "envelope.csv").read_text()
 
 
 class Killed(Exception):
@@ -98,11 +110,9 @@ def test_static_response_closed_form(beam):
     assert st["distance_m"] == pytest.approx(10.0 + L / 2, abs=0.05)  # approach 10 m + L/2
 
 
-def test_resume_after_kill_gives_same_table(beam, tmp_path):
-    speeds = [90.0, 100.0, 110.0, 120.0, 130.0]
-    whole = sweep(beam, speeds, folder=tmp_path / "whole", workers=1)
-    assert len(whole) == 5 and list(whole["speed_kmh"]) == speeds
-
+def test_resume_after_kill_gives_same_table(beam, whole, tmp_path):
+    speeds = SPEEDS
+    whole, whole_csv = whole
     study = tmp_path / "cut"
     with pytest.raises(Killed):
         sweep(beam, speeds, folder=study, workers=1, on_case=kill_after(2))
@@ -113,7 +123,7 @@ def test_resume_after_kill_gives_same_table(beam, tmp_path):
                 on_case=lambda case, row: computed.append(case.speed_kmh))
     assert sorted(computed) == [110.0, 120.0, 130.0]  # only the missing ones, on a pool
     assert not list((study / "cases").glob("*.part"))
-    assert (study / "envelope.csv").read_text() == (tmp_path / "whole" / "envelope.csv").read_text()
+    assert (study / "envelope.csv").read_text() == whole_csv
     for k in whole.names:
         np.testing.assert_array_equal(env[k], whole[k])
 
@@ -128,15 +138,16 @@ def test_resume_after_kill_gives_same_table(beam, tmp_path):
         whole["mid.max_down_uz_m"].tolist()
 
 
-def test_resonance_peak_at_f1_times_spacing(beam, tmp_path):
+def test_resonance_peak_at_f1_times_spacing(tmp_path):
     """Equidistant loads d apart excite the first mode at V = f1 d (Fryba 1996; Yang, Yau &
     Hsu 1997): f1 = 2.9993 Hz, d = 10 m -> 108.0 km/h.  The peak of the swept deflection and
     acceleration must be the swept speed nearest to it (grid 5 km/h, so within 2.5 km/h plus the
     shift of the damped peak, 5 km/h allowed)."""
     f1 = math.pi / (2 * L**2) * math.sqrt(EI / MASS)
-    assert beam.bridge.frequencies[0] == pytest.approx(f1, rel=1e-4)
+    train = Scenario.from_dict(beam_scenario(n_axles=6), "beam.toml")
+    assert train.bridge.frequencies[0] == pytest.approx(f1, rel=1e-4)
     v_res = f1 * SPACING * 3.6
-    env = sweep(beam, parse_values("80:140:5"), folder=tmp_path, workers=2)
+    env = sweep(train, parse_values("85:135:5"), folder=tmp_path, workers=2)
     for col in ("mid.max_down_uz_m", "mid.max_abs_az_m_s2"):
         assert abs(env.peak(col)["speed_kmh"] - v_res) <= 5.0, (col, v_res)
     daf = env["mid.daf_1"]
@@ -243,13 +254,13 @@ def _toml(d: dict, prefix: str = "") -> str:
     return out
 
 
-def test_resume_after_the_process_is_killed(tmp_path):
+def test_resume_after_the_process_is_killed(whole, tmp_path):
     """SIGKILL of the sweeping process (no clean-up runs) after 2 cases: they are on disk,
     and the same sweep again computes only the 3 others."""
     import subprocess
     import textwrap
 
-    speeds = [90.0, 100.0, 110.0, 120.0, 130.0]
+    speeds = SPEEDS
     study = tmp_path / "study"
     script = textwrap.dedent(f"""
         import os, signal, sys
@@ -272,9 +283,7 @@ def test_resume_after_the_process_is_killed(tmp_path):
     env = sweep(Scenario.from_dict(beam_scenario(), "beam.toml"), speeds, folder=study,
                 workers=1, on_case=lambda case, row: computed.append(case))
     assert len(computed) == 3 and len(env) == 5
-    sweep(Scenario.from_dict(beam_scenario(), "beam.toml"), speeds, folder=tmp_path / "whole",
-          workers=1)
-    assert (study / "envelope.csv").read_text() == (tmp_path / "whole" / "envelope.csv").read_text()
+    assert (study / "envelope.csv").read_text() == whole[1]
 
 
 def _die_once(base, speed_kmh, seed, keep):
@@ -302,7 +311,7 @@ def test_lost_worker_is_replaced(beam, tmp_path, monkeypatch):
     monkeypatch.setattr(module, "_real_run_case", module._run_case, raising=False)
     monkeypatch.setattr(module, "_run_case", _die_once)
     computed = []
-    speeds = [90.0, 100.0, 110.0, 120.0]
+    speeds = SPEEDS[:4]
     env = module.sweep(beam, speeds, folder=tmp_path / "s", workers=2,
                        on_case=lambda case, row: computed.append(case.speed_kmh))
     assert (tmp_path / "died").exists()

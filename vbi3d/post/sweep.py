@@ -7,6 +7,7 @@ A study is a folder::
     STUDY/cases/v250.0_s1.h5    its time histories (only with keep_histories=True)
     STUDY/envelope.csv, .h5     one row per finished case
     STUDY/stats.csv, .h5        mean and percentile over the seeds of each speed (seeds only)
+    STUDY/failed/v250.0.txt     the traceback of a case that raised (removed once it succeeds)
 
 Every case is written as soon as it finishes, atomically (temporary file + ``os.replace``), by
 the process that drives the sweep; its JSON file is the proof that it is done and is written
@@ -385,10 +386,21 @@ def sweep(
                    desc="sweep", dynamic_ncols=True)
     errors: dict[str, str] = {}
 
+    def failed(case: Case, exc: BaseException) -> None:
+        """Record a case that raised: one line for the message, the traceback in a file."""
+        import traceback
+
+        first = (str(exc).strip().splitlines() or [""])[0][:200]
+        errors[case.key] = f"{type(exc).__name__}: {first}"
+        text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        with contextlib.suppress(OSError):
+            _atomic(study.folder / "failed" / f"{case.key}.txt", lambda f: f.write(text), "w")
+
     def finished(case: Case, out) -> None:
         summary, dt, result, wall = out
         row = _case_row(case, summary, dt, static, use_seeds)
         study.save_case(case, row, summary, wall, result)
+        (study.folder / "failed" / f"{case.key}.txt").unlink(missing_ok=True)
         if bar is not None:
             bar.update(1)
         if on_case is not None:
@@ -398,19 +410,19 @@ def sweep(
         if not todo:
             pass
         elif scheduler is not None:
-            _run_dask(scheduler, base, todo, keep_histories, finished, errors, digest)
+            _run_dask(scheduler, base, todo, keep_histories, finished, failed, digest)
         elif (workers or os.cpu_count() or 1) <= 1 or len(todo) == 1:
             _init_worker(base)
             for case in todo:
                 try:
                     out = _run_case(None, case.speed_kmh, case.seed, keep_histories)
                 except Exception as exc:  # a case that raises does not stop the others
-                    errors[case.key] = f"{type(exc).__name__}: {exc}"
+                    failed(case, exc)
                     continue
                 finished(case, out)
         else:
             _run_local(base, todo, workers or os.cpu_count() or 1, keep_histories, finished,
-                       errors, retries)
+                       failed, errors, retries)
     finally:
         if bar is not None:
             bar.close()
@@ -418,12 +430,13 @@ def sweep(
     if errors:
         listed = "; ".join(f"{k}: {v}" for k, v in list(errors.items())[:5])
         raise SweepError(f"{len(errors)} of {len(cases)} cases failed ({listed}"
-                         f"{'; ...' if len(errors) > 5 else ''}); the other cases are saved in "
-                         f"{study.folder}: fix the cause and run again to compute only these")
+                         f"{'; ...' if len(errors) > 5 else ''}); tracebacks in {study.folder / 'failed'}; "
+                         f"the other cases are saved in {study.folder}: fix the cause and run "
+                         "again to compute only these")
     return env
 
 
-def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
+def _run_local(base, todo, workers, keep, finished, failed, errors, retries) -> None:
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -454,7 +467,7 @@ def _run_local(base, todo, workers, keep, finished, errors, retries) -> None:
                         broken = True
                         continue
                     except Exception as exc:
-                        errors[case.key] = f"{type(exc).__name__}: {exc}"
+                        failed(case, exc)
                         pending.remove(case)
                         continue
                     finished(case, out)
@@ -482,7 +495,7 @@ def _terminate(pool) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _run_dask(address, base, todo, keep, finished, errors, digest) -> None:
+def _run_dask(address, base, todo, keep, finished, failed, digest) -> None:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -502,7 +515,7 @@ def _run_dask(address, base, todo, keep, finished, errors, digest) -> None:
                 try:
                     out = fut.result()
                 except Exception as exc:
-                    errors[case.key] = f"{type(exc).__name__}: {exc}"
+                    failed(case, exc)
                     continue
                 finished(case, out)
                 fut.release()
