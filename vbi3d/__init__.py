@@ -26,3 +26,10 @@ def load(path):
     from vbi3d.solve.result import load as _load
 
     return _load(path)
+
+
+def sweep(scenario, speeds_kmh, **kwargs):
+    """Run a scenario over speeds (and seeds); see :func:`vbi3d.post.sweep.sweep`."""
+    from vbi3d.post.sweep import sweep as _sweep
+
+    return _sweep(scenario, speeds_kmh, **kwargs)

@@ -59,6 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vbi3d: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `vbi3d models | head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

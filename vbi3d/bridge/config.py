@@ -98,6 +98,8 @@ def _damping(bridge: Table):
         if "damping_ratio" in bridge:
             raise bridge.error("rayleigh", "give either damping_ratio or [bridge.rayleigh], not both")
         ratio = ray.float("damping_ratio", nonnegative=True)
+        if "periods_s" in ray and "frequencies_hz" in ray:
+            raise ray.error("periods_s", "give either periods_s or frequencies_hz, not both")
         if "periods_s" in ray:
             periods = ray.floats("periods_s", positive=True, length=2)
             f1, f2 = 1.0 / periods[0], 1.0 / periods[1]

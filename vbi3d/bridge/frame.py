@@ -27,7 +27,7 @@ from vbi3d.bridge.section import DOF_NAMES, FIXED, Section, Spring, Support
 
 __all__ = ["FrameBridge", "FrameModes", "element_matrices"]
 
-_DENSE_LIMIT = 400  # below this many free DOFs a dense eigen-solve is faster than ARPACK
+_DENSE_LIMIT = 150  # below this many free DOFs a dense eigen-solve is faster than ARPACK
 
 # Local DOF indices of the two bending planes and the sign that maps the rotation DOF to the
 # slope of the Hermite field (vertical: dw/dx = -ry, lateral: dv/dx = +rz).

@@ -359,11 +359,15 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             GAP[step, c_input[cc]] = gap
             want_open[cc] = c_open[cc]
             if c_one[cc]:
+                # the force it carries (or would carry): an open contact closes only when the
+                # wheel is below the rail and the force would push (with contact damping a
+                # wheel leaving the rail fast would pull), a closed one opens when it pulls
+                force = -c_k[cc] * gap - c_c[cc] * gv
                 if c_open[cc]:
-                    if gap < 0.0:
+                    if gap < 0.0 and force > 0.0:
                         want_open[cc] = 0
                         changed = True
-                elif -c_k[cc] * gap - c_c[cc] * gv < 0.0:
+                elif force < 0.0:
                     want_open[cc] = 1
                     changed = True
             LIFT[step, c_input[cc]] = c_open[cc] == 1

@@ -36,8 +36,9 @@ from .train import Train, hslm_a_units
 
 __all__ = ["MODELS_DIR", "list_models", "load_vehicle", "load_train", "find_model"]
 
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
-"""The bundled model files (``models/vehicles`` and ``models/trains``)."""
+MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
+"""The bundled model files (``models/vehicles`` and ``models/trains``).  ``vbi3d/models`` is a
+link to the repository's top-level ``models/``, so the files ship inside the package."""
 
 
 def _norm(name: str) -> str:
