@@ -1,10 +1,56 @@
-"""Plots (matplotlib, Agg backend: no screen needed)."""
+"""Plots of results and studies (matplotlib, Agg backend: no screen needed).
+
+Everything handed in is SI (m, rad, m/s2, N, m/s); plots show display units (mm, mrad, kN,
+km/h), converted only for the axes (:data:`DISPLAY`).  Each ``plot_*`` function writes one
+figure and returns its path, or ``None`` when the result lacks the data it needs (no vehicle
+with a free DOF, no contact forces, ...).
+
+>>> r = vbi3d.load("results.h5")                                       # doctest: +SKIP
+>>> plot_result(r, "figs", fmt="svg")                                   # doctest: +SKIP
+[PosixPath('figs/sections.svg'), PosixPath('figs/vehicles.svg'), ...]
+"""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
+
+__all__ = [
+    "DISPLAY",
+    "PLOT_KINDS",
+    "display",
+    "envelope_groups",
+    "plot_contact",
+    "plot_envelope",
+    "plot_irregularity",
+    "plot_modal",
+    "plot_modes",
+    "plot_result",
+    "plot_sections",
+    "plot_study",
+    "plot_vehicles",
+]
+
+#: SI unit -> (factor, display unit): the only unit conversions, for labels and axes.
+DISPLAY = {
+    "m": (1e3, "mm"),
+    "rad": (1e3, "mrad"),
+    "N": (1e-3, "kN"),
+    "m/s2": (1.0, "m/s²"),
+    "rad/s2": (1.0, "rad/s²"),
+    "m/s": (3.6, "km/h"),
+    "km/h": (1.0, "km/h"),
+    "s": (1.0, "s"),
+    "1": (1.0, "–"),
+    "": (1.0, ""),
+}
+
+
+def display(unit: str) -> tuple[float, str]:
+    """(factor, label) turning a value in the SI ``unit`` into display units."""
+    return DISPLAY.get(unit, (1.0, unit))
 
 
 def _pyplot():
@@ -16,6 +62,33 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path: str | Path, dpi: int = 110) -> Path:
+    plt = _pyplot()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def _finish(fig, axes, xlabel: str, title: str) -> None:
+    for ax in np.ravel(axes):
+        ax.grid(True, lw=0.3)
+    np.ravel(axes)[-1].set_xlabel(xlabel)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+
+
+def _label(result) -> str:
+    a = result.attrs
+    src = Path(str(a.get("scenario_source", ""))).name
+    parts = [p for p in (src, a.get("interaction"), a.get("dimension")) if p]
+    if a.get("status") and a.get("status") != "finished":
+        parts.append(f"status {a['status']}")
+    return ", ".join(str(p) for p in parts)
+
+
+# -- mode shapes -----------------------------------------------------------------------------
 def plot_modes(bridge, path: str | Path, *, n_modes: int = 6, line: str | None = None) -> Path:
     """Vertical, lateral and twist shapes of the first modes along a line of the deck."""
     plt = _pyplot()
@@ -40,3 +113,331 @@ def plot_modes(bridge, path: str | Path, *, n_modes: int = 6, line: str | None =
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# -- time histories --------------------------------------------------------------------------
+_SECTION_PANELS = (
+    ("uz", "m", "vertical deflection uz"),
+    ("uy", "m", "lateral displacement uy"),
+    ("rx", "rad", "twist rx"),
+    ("az", "m/s2", "vertical acceleration az"),
+    ("ay", "m/s2", "lateral acceleration ay"),
+    ("arx", "rad/s2", "twist acceleration"),
+)
+
+
+def plot_sections(result, path: str | Path) -> Path | None:
+    """Deck-axis displacements (uz, uy, rx) and accelerations of every output section vs time."""
+    sections = result.data.get("bridge", {}).get("sections", {})
+    if not sections:
+        return None
+    plt = _pyplot()
+    t = result.time
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
+    for (key, unit, title), ax in zip(_SECTION_PANELS, axes.T.ravel(), strict=True):
+        k, lab = display(unit)
+        for name, s in sections.items():
+            if key in s:
+                ax.plot(t, k * np.asarray(s[key]), lw=0.8,
+                        label=f"{name} (x = {float(s['x_m']):g} m)")
+        ax.set_ylabel(f"{title} [{lab}]", fontsize=8)
+    axes[0, 0].legend(fontsize=7, loc="best")
+    _finish(fig, axes[-1], "time [s]", f"Deck sections (on the deck axis): {_label(result)}")
+    return _save(fig, path)
+
+
+def _body_dofs(result) -> dict:
+    """``{dof: [(unit name, acceleration)]}`` for every car-body DOF (``body.z``, ...)."""
+    out: dict = {}
+    for unit, v in result.data.get("vehicles", {}).items():
+        for dof, a in v.get("acceleration", {}).items():
+            if dof.startswith("body."):
+                out.setdefault(dof, []).append((unit, np.asarray(a)))
+    order = ("body.z", "body.y", "body.roll", "body.pitch", "body.yaw")
+    return {d: out[d] for d in sorted(out, key=lambda d: (order.index(d) if d in order else 9, d))}
+
+
+def plot_vehicles(result, path: str | Path) -> Path | None:
+    """Car-body accelerations (every ``body.*`` DOF of every vehicle) vs time."""
+    dofs = _body_dofs(result)
+    if not dofs:
+        return None
+    plt = _pyplot()
+    t = result.time
+    fig, axes = plt.subplots(len(dofs), 1, figsize=(10, 2.0 * len(dofs) + 1.0), sharex=True,
+                             squeeze=False)
+    for ax, (dof, rows) in zip(axes[:, 0], dofs.items(), strict=True):
+        unit = "rad/s2" if dof.split(".")[-1] in ("roll", "pitch", "yaw") else "m/s2"
+        k, lab = display(unit)
+        for name, a in rows:
+            ax.plot(t, k * a, lw=0.7, label=name)
+        ax.set_ylabel(f"{dof} acc. [{lab}]", fontsize=8)
+    if sum(len(r) for r in dofs.values()) <= 3 * len(dofs) * 4:
+        axes[0, 0].legend(fontsize=6, loc="best", ncol=2)
+    _finish(fig, axes, "time [s]", f"Car-body accelerations: {_label(result)}")
+    return _save(fig, path)
+
+
+def plot_contact(result, path: str | Path) -> Path | None:
+    """Wheel loads Q, wheel-load ratio Q/Q0 and lateral wheel forces (3D) vs time."""
+    c = result.data.get("contact", {})
+    q = np.asarray(c.get("vertical", np.zeros((0, 0))))
+    if q.ndim != 2 or not q.size:
+        return None
+    plt = _pyplot()
+    t = result.time
+    static = np.asarray(c.get("static_vertical", np.zeros(q.shape[1])))
+    lateral = c.get("lateral")
+    panels = 2 + (lateral is not None and np.size(lateral) > 0)
+    fig, axes = plt.subplots(panels, 1, figsize=(10, 2.4 * panels + 1.0), sharex=True)
+    k, lab = display("N")
+    names = [str(n) for n in c.get("wheel_names", [f"wheel {i + 1}" for i in range(q.shape[1])])]
+    few = q.shape[1] <= 8
+    for i in range(q.shape[1]):
+        axes[0].plot(t, k * q[:, i], lw=0.6, label=_short(names[i]) if few else None)
+    axes[0].set_ylabel(f"wheel load Q [{lab}]", fontsize=8)
+    ok = static > 0
+    if ok.any():
+        ratio = q[:, ok] / static[ok]
+        axes[1].plot(t, ratio, lw=0.6)
+        i, j = np.unravel_index(np.argmin(ratio), ratio.shape)
+        axes[1].plot(t[i], ratio[i, j], "v", color="k", ms=5,
+                     label=f"min Q/Q0 = {ratio[i, j]:.3f} at {t[i]:.3f} s")
+        axes[1].legend(fontsize=7, loc="best")
+    axes[1].set_ylabel("wheel-load ratio Q/Q0 [–]", fontsize=8)
+    if panels == 3:
+        y = np.asarray(lateral)
+        for i in range(y.shape[1]):
+            axes[2].plot(t, k * y[:, i], lw=0.6)
+        axes[2].set_ylabel(f"lateral force Y [{lab}]", fontsize=8)
+    if few:
+        axes[0].legend(fontsize=6, loc="best", ncol=2)
+    _finish(fig, axes, "time [s]", f"Wheel–rail contact forces: {_label(result)}")
+    return _save(fig, path)
+
+
+def _short(wheel: str) -> str:
+    """``train1.ICE#3.axle2.left.z`` -> ``#3 axle2 left``."""
+    m = re.search(r"(#\d+)\.(axle\d+)(?:\.(left|right))?", wheel)
+    return " ".join(p for p in m.groups() if p) if m else wheel
+
+
+def plot_modal(result, path: str | Path, *, max_modes: int = 12) -> Path | None:
+    """Modal coordinates q_n(t) (mass-normalised, kg^½ m) of the lowest modes."""
+    modal = result.data.get("bridge", {}).get("modal", {})
+    q = np.asarray(modal.get("q", np.zeros((0, 0))))
+    if q.ndim != 2 or not q.size:
+        return None
+    plt = _pyplot()
+    t = result.time
+    f = np.asarray(modal.get("frequencies_hz", np.full(q.shape[1], np.nan)))
+    types = [str(x) for x in modal.get("types", ["?"] * q.shape[1])]
+    n = min(max_modes, q.shape[1])
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    for i in range(n):
+        axes[0].plot(t, q[:, i], lw=0.7, label=f"{i + 1}: {f[i]:.2f} Hz {types[i]}")
+    axes[0].set_ylabel("modal coordinate q [kg^½ m]", fontsize=8)
+    axes[0].legend(fontsize=6, ncol=3, loc="best")
+    peak = np.max(np.abs(q), axis=0)
+    share = peak / peak.max() if peak.max() > 0 else peak
+    order = np.argsort(share)[::-1][:n]
+    for i in order:
+        axes[1].plot(t, q[:, i] / (peak.max() or 1.0), lw=0.7, label=f"mode {i + 1}")
+    axes[1].set_ylabel("q / max|q| [–]", fontsize=8)
+    _finish(fig, axes, "time [s]", f"Modal coordinates of the bridge: {_label(result)}")
+    return _save(fig, path)
+
+
+def plot_irregularity(result, path: str | Path) -> Path | None:
+    """The scenario's track irregularity over the extent the wheels ran (``vbi3d track``'s plot).
+
+    Rebuilt from the scenario stored in the result; ``None`` if it has no ``[irregularity]`` or
+    its kind is ``"none"``.
+    """
+    import json
+
+    from vbi3d.config import Table
+    from vbi3d.track import cli as track_cli
+    from vbi3d.track.from_table import irregularity_from_table
+
+    text = result.attrs.get("scenario")
+    if not text:
+        return None
+    data = json.loads(text)
+    table = data.get("irregularity")
+    if not table or str(table.get("kind", "")).lower() == "none":
+        return None
+    x = np.asarray(result.data.get("contact", {}).get("x", np.zeros((0, 0))))
+    if not x.size:
+        return None
+    lo, hi = float(x.min()), float(x.max())
+    irr = irregularity_from_table(Table(table, str(result.attrs.get("scenario_source", "")),
+                                        "irregularity"), lo, hi)
+    cols = track_cli.sample(irr)
+    span = _deck_range(data)
+    track_cli.plot(Path(path), irr, cols, span)
+    return Path(path)
+
+
+def _deck_range(data: dict):
+    spans = data.get("bridge", {}).get("beam", {}).get("spans_m")
+    if spans is None:
+        return None
+    spans = [spans] if isinstance(spans, int | float) else spans
+    return (0.0, float(sum(spans)))
+
+
+def bridge_of(result):
+    """The result's modal bridge, rebuilt from the scenario it stores (``attrs["scenario"]``).
+
+    Beam bridges are recomputed; imported modes are read again from their file (which must
+    still be where the scenario says).  With ``dimension = "2d"`` only the modes that run
+    used (the vertical ones) are kept, as in the run.
+    """
+    import json
+
+    from vbi3d.config import InputError
+    from vbi3d.scenario import Scenario
+
+    text = result.attrs.get("scenario")
+    if not text:
+        raise InputError("", "scenario", "the result does not store its scenario "
+                                         "(write it with vbi3d.run or 'vbi3d run')")
+    sc = Scenario.from_dict(json.loads(text), source=str(result.attrs.get("scenario_source",
+                                                                          "<result>")))
+    q = result.data.get("bridge", {}).get("modal", {}).get("q")
+    if q is not None and np.ndim(q) == 2 and q.shape[1] != sc.bridge.n_modes:
+        raise InputError(str(result.attrs.get("scenario_source", "")), "bridge",
+                         f"the rebuilt bridge has {sc.bridge.n_modes} modes, the result "
+                         f"{q.shape[1]}: the scenario or its mode file changed since the run")
+    return sc
+
+
+#: ``vbi3d plot --what`` names -> plotting function of a Result; the first four are the default.
+PLOT_KINDS = {
+    "sections": plot_sections,
+    "vehicles": plot_vehicles,
+    "contact": plot_contact,
+    "modal": plot_modal,
+    "modes": lambda r, p: plot_modes(bridge_of(r).bridge, p),
+    "track": plot_irregularity,
+}
+DEFAULT_KINDS = ("sections", "vehicles", "contact", "modal")
+
+
+def plot_result(result, folder: str | Path, *, fmt: str = "png",
+                what: tuple | list = DEFAULT_KINDS) -> list[Path]:
+    """Write ``<folder>/<kind>.<fmt>`` for each kind in ``what`` the result has data for."""
+    unknown = [w for w in what if w not in PLOT_KINDS]
+    if unknown:
+        raise ValueError(f"unknown plot {unknown[0]!r} (known: {', '.join(PLOT_KINDS)})")
+    folder = Path(folder)
+    out = []
+    for kind in what:
+        p = PLOT_KINDS[kind](result, folder / f"{kind}.{fmt}")
+        if p is not None:
+            out.append(Path(p))
+    return out
+
+
+# -- envelopes of a speed sweep --------------------------------------------------------------
+#: Envelope groups, in display order: (name, title, test on (column, unit)).
+ENVELOPE_GROUPS = (
+    ("car_body", "Car-body accelerations", lambda c, u: c.startswith("body.")),
+    ("wheel_load", "Wheel loads and wheel lift", lambda c, u: "wheel" in c or "lift" in c),
+    ("twist", "Deck twist", lambda c, u: u == "rad"),
+    ("acceleration", "Deck accelerations", lambda c, u: u in ("m/s2", "rad/s2")),
+    ("deflection", "Deck deflections and DAF", lambda c, u: u == "m" or c.endswith("daf_1")),
+)
+_NOT_PLOTTED = ("speed_kmh", "seed", "n_seeds_1")
+
+
+def envelope_groups(env) -> dict:
+    """``{group: [column, ...]}`` of every numeric envelope column with a unit."""
+    groups: dict = {}
+    for col in env.names:
+        unit = env.units.get(col, "")
+        if col in _NOT_PLOTTED or not unit or env[col].dtype.kind not in "fiu":
+            continue
+        base = col.rsplit(".", 1)[0] if col.endswith((".mean",)) or re.search(
+            r"\.p[\d.]+$", col) else col
+        for name, _title, test in ENVELOPE_GROUPS:
+            if test(base, unit):
+                groups.setdefault(name, []).append(col)
+                break
+        else:
+            groups.setdefault("other", []).append(col)
+    order = [g[0] for g in ENVELOPE_GROUPS][::-1] + ["other"]
+    return {g: groups[g] for g in order if g in groups}
+
+
+def plot_envelope(env, folder: str | Path, *, fmt: str = "png", title: str = "") -> list[Path]:
+    """One figure per group (``envelope_<group>.<fmt>``), one panel per unit, vs speed [km/h].
+
+    With a ``seed`` column every case is a dot and the line is the mean over the seeds.
+    """
+    plt = _pyplot()
+    folder = Path(folder)
+    speed = np.asarray(env["speed_kmh"], dtype=float)
+    seeds = "seed" in env
+    titles = {g[0]: g[1] for g in ENVELOPE_GROUPS} | {"other": "Other quantities"}
+    out = []
+    for group, cols in envelope_groups(env).items():
+        by_unit: dict = {}
+        for c in cols:
+            by_unit.setdefault(env.units[c], []).append(c)
+        fig, axes = plt.subplots(len(by_unit), 1, figsize=(9, 2.6 * len(by_unit) + 1.0),
+                                 sharex=True, squeeze=False)
+        for ax, (unit, names) in zip(axes[:, 0], by_unit.items(), strict=True):
+            k, lab = display(unit)
+            for c in names:
+                y = k * np.asarray(env[c], dtype=float)
+                v, mean = _by_speed(speed, y)
+                (line,) = ax.plot(v, mean, "-" if seeds else ".-", lw=1.0, ms=4,
+                                  label=_column_label(c, unit))
+                if seeds:
+                    ax.plot(speed, y, ".", ms=3, color=line.get_color(), alpha=0.5)
+            ax.set_ylabel(f"[{lab}]" if lab else "", fontsize=8)
+            ax.legend(fontsize=7, loc="best")
+        _finish(fig, axes, "train speed [km/h]",
+                f"{titles.get(group, group)} vs speed" + (f": {title}" if title else ""))
+        out.append(_save(fig, folder / f"envelope_{group}.{fmt}"))
+    return out
+
+
+def _by_speed(speed: np.ndarray, y: np.ndarray):
+    """Sorted unique speeds and the mean of y (NaN ignored) at each."""
+    v = np.unique(speed)
+    mean = np.array([np.nanmean(y[speed == s]) if np.isfinite(y[speed == s]).any() else np.nan
+                     for s in v])
+    return v, mean
+
+
+def _column_label(col: str, unit: str) -> str:
+    """``x10m.max_down_uz_m`` -> ``x10m max_down_uz [mm]``: the name without its unit suffix."""
+    k, lab = display(unit)
+    base = col
+    for suffix in ("_rad_s2", "_m_s2", "_kmh", "_rad", "_N", "_m", "_s", "_1"):
+        if suffix in base:
+            head, _, tail = base.rpartition(suffix)
+            if tail in ("", ".mean") or re.fullmatch(r"\.p[\d.]+", tail):
+                base = head + tail
+                break
+    return base.replace(".", " ") + (f" [{lab}]" if lab and lab != "–" else "")
+
+
+def plot_study(folder: str | Path, out: str | Path | None = None, *, fmt: str = "png"
+               ) -> list[Path]:
+    """Envelope plots of a sweep folder (``STUDY/envelope.csv``) into ``out`` (default STUDY)."""
+    from vbi3d.config import InputError
+    from vbi3d.post.envelope import Envelope
+
+    folder = Path(folder)
+    csv = folder / "envelope.csv"
+    if not csv.is_file():
+        raise InputError(str(folder), "", "no envelope.csv: not a study folder written by "
+                                          "'vbi3d sweep'")
+    env = Envelope.read_csv(csv)
+    if not len(env) or "speed_kmh" not in env:
+        raise InputError(str(csv), "speed_kmh", "the envelope has no rows or no speed_kmh column")
+    return plot_envelope(env, out or folder, fmt=fmt, title=folder.name)

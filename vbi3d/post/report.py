@@ -1,0 +1,423 @@
+"""One-file reports of a run or a speed sweep: scenario, modes, maxima / envelopes, checks.
+
+:func:`write_report` writes either one self-contained HTML file (figures embedded as base64
+PNG data URIs, no external files) or Markdown with the PNG figures in a folder beside it
+(``report.md`` + ``report_files/``).  The report is built as a list of blocks (headings,
+paragraphs, tables, figures) rendered by :func:`to_html` or :func:`to_markdown`.
+
+Values are SI in the data; tables show display units (mm, mrad, kN, km/h).
+
+>>> write_report("results.h5", "report.html")              # doctest: +SKIP
+>>> write_report("study/", "study.md", markdown=True)       # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Report", "result_report", "study_report", "to_html", "to_markdown", "write_report"]
+
+
+@dataclass
+class Report:
+    """Blocks of a report, in order: ``("h2", text)``, ``("p", text)``, ``("pre", text)``,
+    ``("table", header, rows)``, ``("figure", name, png_bytes, caption)``."""
+
+    title: str
+    blocks: list = field(default_factory=list)
+
+    def h2(self, text: str) -> None:
+        self.blocks.append(("h2", text))
+
+    def p(self, text: str) -> None:
+        self.blocks.append(("p", text))
+
+    def pre(self, text: str) -> None:
+        self.blocks.append(("pre", text))
+
+    def table(self, header: list, rows: list) -> None:
+        self.blocks.append(("table", list(header), [list(r) for r in rows]))
+
+    def figure(self, name: str, png: bytes, caption: str = "") -> None:
+        self.blocks.append(("figure", name, png, caption))
+
+
+# -- rendering ----------------------------------------------------------------------------------
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.9em}
+th,td{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}
+td:first-child,th:first-child{text-align:left}pre{background:#f6f6f6;padding:0.6em;
+overflow-x:auto;font-size:0.8em}img{max-width:100%}.fail{color:#b00;font-weight:bold}
+figure{margin:1em 0}figcaption{font-size:0.85em;color:#555}"""
+
+
+def to_html(report: Report) -> str:
+    """A self-contained HTML page (figures as ``data:image/png;base64`` URIs)."""
+    e = html.escape
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           f"<title>{e(report.title)}</title><style>{_CSS}</style></head><body>",
+           f"<h1>{e(report.title)}</h1>"]
+    for b in report.blocks:
+        kind = b[0]
+        if kind == "h2":
+            out.append(f"<h2>{e(b[1])}</h2>")
+        elif kind == "p":
+            out.append(f"<p>{e(b[1])}</p>")
+        elif kind == "pre":
+            out.append(f"<pre>{e(b[1])}</pre>")
+        elif kind == "table":
+            out.append("<table><thead><tr>" + "".join(f"<th>{e(str(h))}</th>" for h in b[1])
+                       + "</tr></thead><tbody>")
+            for row in b[2]:
+                cells = "".join(
+                    f'<td class="fail">{e(str(c))}</td>' if str(c) == "FAIL"
+                    else f"<td>{e(str(c))}</td>" for c in row)
+                out.append(f"<tr>{cells}</tr>")
+            out.append("</tbody></table>")
+        elif kind == "figure":
+            data = base64.b64encode(b[2]).decode("ascii")
+            out.append(f'<figure><img alt="{e(b[1])}" src="data:image/png;base64,{data}">'
+                       f"<figcaption>{e(b[3])}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out)
+
+
+def to_markdown(report: Report, files_dir: Path, link_prefix: str) -> str:
+    """Markdown; each figure is written to ``files_dir/<name>.png`` and linked."""
+    out = [f"# {report.title}", ""]
+    for b in report.blocks:
+        kind = b[0]
+        if kind == "h2":
+            out += [f"## {b[1]}", ""]
+        elif kind == "p":
+            out += [b[1], ""]
+        elif kind == "pre":
+            out += ["```", b[1], "```", ""]
+        elif kind == "table":
+            out.append("| " + " | ".join(_md_cell(h) for h in b[1]) + " |")
+            out.append("|" + "|".join("---" for _ in b[1]) + "|")
+            out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in b[2]]
+            out.append("")
+        elif kind == "figure":
+            files_dir.mkdir(parents=True, exist_ok=True)
+            (files_dir / f"{b[1]}.png").write_bytes(b[2])
+            out += [f"![{b[3] or b[1]}]({link_prefix}/{b[1]}.png)", ""]
+    return "\n".join(out)
+
+
+def _md_cell(c) -> str:
+    return str(c).replace("|", "\\|").replace("\n", " ")
+
+
+def write_report(source, path: str | Path | None = None, *, markdown: bool = False) -> Path:
+    """Write the report of a results file (HDF5) or a study folder.
+
+    Parameters
+    ----------
+    source : str, Path or Result
+        ``RESULTS.h5`` (or a loaded Result) or a sweep folder holding ``envelope.csv``.
+    path : str or Path, optional
+        The report file; default ``report.html`` (``report.md``) beside the results, or inside
+        the study folder.
+    markdown : bool
+        Markdown + PNG files (in ``<stem>_files/`` beside it) instead of one HTML file.
+    """
+    from vbi3d.solve.result import Result, load
+
+    if isinstance(source, Result):
+        rep, base = result_report(source), Path(".")
+    elif Path(source).is_dir():
+        rep, base = study_report(Path(source)), Path(source)
+    else:
+        rep, base = result_report(_load_result(source, load)), Path(source).parent
+    ext = ".md" if markdown else ".html"
+    path = Path(path) if path else base / f"report{ext}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if markdown:
+        files = path.with_name(path.stem + "_files")
+        text = to_markdown(rep, files, files.name)
+    else:
+        text = to_html(rep)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _load_result(path, load):
+    from vbi3d.config import InputError
+
+    try:
+        return load(path)
+    except InputError:
+        raise
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(str(path), "", f"not a vbi3d results file ({exc})") from None
+
+
+# -- figures --------------------------------------------------------------------------------
+def _png(plot, *args) -> bytes | None:
+    """Run a ``plot_*(…, path)`` function into memory; None when it has nothing to plot."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "fig.png"
+        out = plot(*args, p)
+        if out is None or not p.is_file():
+            return None
+        return p.read_bytes()
+
+
+def _fmt(v, digits: int = 4) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, str):
+        return v
+    v = float(v)
+    if not math.isfinite(v):
+        return "–" if math.isnan(v) else str(v)
+    return f"{v:.{digits}g}"
+
+
+# -- a run ------------------------------------------------------------------------------------
+def result_report(result) -> Report:
+    """Scenario, run, modes, maxima, checks and time-history figures of one run."""
+    from vbi3d.post import plots
+
+    a = result.attrs
+    src = str(a.get("scenario_source", ""))
+    rep = Report(f"vbi3d report: {Path(src).name or 'result'}")
+    t = result.time
+    rep.h2("Run")
+    rep.table(["item", "value"], [
+        ["scenario file", src or "–"],
+        ["status", a.get("status", "")],
+        ["message", a.get("message", "") or "–"],
+        ["interaction", a.get("interaction", "")],
+        ["dimension", a.get("dimension", "")],
+        ["coupling", a.get("coupling", "")],
+        ["time step [s]", _fmt(a.get("dt_s"))],
+        ["steps", str(t.size)],
+        ["duration [s]", _fmt(t[-1] - t[0] if t.size else 0.0)],
+    ])
+    warns = json.loads(a.get("warnings", "[]") or "[]")
+    for w in warns:
+        rep.p(f"warning: {w}")
+    _scenario_block(rep, a.get("scenario"))
+    _modes_block(rep, result)
+    _summary_block(rep, result)
+    _checks_block(rep, result)
+    rep.h2("Figures")
+    for kind, caption in (("sections", "Deck sections: displacements and accelerations"),
+                          ("vehicles", "Car-body accelerations"),
+                          ("contact", "Wheel loads, wheel-load ratio, lateral forces"),
+                          ("modal", "Modal coordinates")):
+        png = _png(plots.PLOT_KINDS[kind], result)
+        if png:
+            rep.figure(kind, png, caption)
+    try:
+        sc = plots.bridge_of(result)
+        rep.figure("modes", _png(plots.plot_modes, sc.bridge), "Mode shapes along the deck axis")
+    except Exception as exc:  # the bridge cannot be rebuilt (moved mode file, ...)
+        rep.p(f"mode shapes not drawn: {exc}")
+    return rep
+
+
+def _scenario_block(rep: Report, text) -> None:
+    rep.h2("Scenario")
+    if not text:
+        rep.p("the result does not store its scenario")
+        return
+    data = json.loads(text) if isinstance(text, str) else text
+    rep.pre(json.dumps(data, indent=1, default=str))
+
+
+def _modes_block(rep: Report, result) -> None:
+    modal = result.data.get("bridge", {}).get("modal", {})
+    f = np.asarray(modal.get("frequencies_hz", []), dtype=float)
+    rep.h2("Modes")
+    if not f.size:
+        rep.p("no modal data")
+        return
+    types = [str(x) for x in modal.get("types", ["?"] * f.size)]
+    zeta = np.asarray(modal.get("damping_ratio", np.full(f.size, np.nan)), dtype=float)
+    q = np.asarray(modal.get("q", np.zeros((0, f.size))))
+    peak = np.max(np.abs(q), axis=0) if q.size else np.full(f.size, np.nan)
+    rep.table(["mode", "f [Hz]", "type", "damping ratio [–]", "max |q| [kg^½ m]"],
+              [[i + 1, f"{f[i]:.4f}", types[i], _fmt(zeta[i], 3), _fmt(peak[i], 3)]
+               for i in range(f.size)])
+
+
+def _summary_block(rep: Report, result) -> None:
+    s = result.summary()
+    rep.h2("Maxima")
+    rows = [[name, _fmt(v["x_m"]), _fmt(1e3 * v["max_down_uz_m"]), _fmt(1e3 * v["max_abs_uy_m"]),
+             _fmt(1e3 * v["max_abs_rx_rad"]), _fmt(v["max_abs_az_m_s2"]),
+             _fmt(v["max_abs_ay_m_s2"])] for name, v in s["sections"].items()]
+    rep.table(["section", "x [m]", "max uz down [mm]", "max |uy| [mm]", "max |rx| [mrad]",
+               "max |az| [m/s²]", "max |ay| [m/s²]"], rows)
+    if s["vehicles"] and result.attrs.get("interaction") != "moving-load":
+        rep.table(["vehicle", "max |body az| [m/s²]", "max |body ay| [m/s²]"],
+                  [[u, _fmt(v.get("max_abs_body_az_m_s2")), _fmt(v.get("max_abs_body_ay_m_s2"))]
+                   for u, v in s["vehicles"].items()])
+    rows = [["min wheel-load ratio Q/Q0 [–]", _fmt(s.get("min_wheel_load_ratio"))],
+            ["max wheel unloading dQ/Q0 [–]", _fmt(s.get("max_wheel_unloading"))],
+            ["steps with a lifted wheel", _fmt(s.get("wheel_lift_steps"))],
+            ["max wheel lift [mm]", _fmt(1e3 * (s.get("max_lift_m") or 0.0))],
+            ["coupling iterations per step", _fmt(s.get("iterations_per_step"), 3)],
+            ["max iterations", _fmt(s.get("max_iterations"))]]
+    rep.table(["quantity", "value"], rows)
+
+
+def _checks_block(rep: Report, result) -> None:
+    from vbi3d.post.checks import _DISPLAY, check_result
+
+    rep.h2("Checks")
+    table = check_result(result)
+    rows = []
+    for r in table.rows:
+        k, unit = _DISPLAY.get(r.unit, (1.0, r.unit))
+        use = "inf" if not math.isfinite(r.utilisation) else f"{100 * r.utilisation:.0f}%"
+        rows.append([r.name, _fmt(k * r.value), _fmt(k * r.limit), unit, _fmt(k * r.margin),
+                     use, "pass" if r.passed else "FAIL", r.where, r.source])
+    rep.table(["check", "value", "limit", "unit", "margin", "use", "result", "where", "source"],
+              rows)
+    for name, why in table.skipped:
+        rep.p(f"skipped [{name}]: {why}")
+    for r in table.rows:
+        if r.note:
+            rep.p(f"note [{r.name}]: {r.note}")
+    for n in table.notes:
+        rep.p(f"note: {n}")
+    rep.p(("ALL PASS" if table.passed else "FAIL")
+          + f" ({sum(r.passed for r in table.rows)}/{len(table.rows)} checks pass; ballasted "
+            "deck, comfort level 'very good'; 'vbi3d check' has the options)")
+
+
+# -- a study ----------------------------------------------------------------------------------
+def study_report(folder: Path) -> Report:
+    """Study, scenario, modes, envelope peaks and table, screening checks and envelope figures."""
+    from vbi3d.config import InputError
+    from vbi3d.post import plots
+    from vbi3d.post.envelope import Envelope
+
+    folder = Path(folder)
+    csv = folder / "envelope.csv"
+    if not csv.is_file():
+        raise InputError(str(folder), "", "no envelope.csv: not a study folder written by "
+                                          "'vbi3d sweep'")
+    env = Envelope.read_csv(csv)
+    meta = {}
+    if (folder / "study.json").is_file():
+        meta = json.loads((folder / "study.json").read_text())
+    rep = Report(f"vbi3d study report: {folder.name}")
+    speeds = np.asarray(env["speed_kmh"], dtype=float) if "speed_kmh" in env else np.zeros(0)
+    rep.h2("Study")
+    rows = [["folder", str(folder)], ["scenario file", str(meta.get("scenario_source", "–"))],
+            ["cases", str(len(env))]]
+    if speeds.size:
+        rows.append(["speeds [km/h]", f"{speeds.min():g} … {speeds.max():g} "
+                                      f"({np.unique(speeds).size} speeds)"])
+    if "seed" in env:
+        rows.append(["seeds", str(np.unique(env["seed"]).size)])
+    rep.table(["item", "value"], rows)
+    _scenario_block(rep, meta.get("scenario") and json.dumps(meta["scenario"], default=str))
+    _study_modes(rep, meta)
+    _envelope_blocks(rep, env)
+    rep.h2("Figures")
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for p in plots.plot_envelope(env, tmp, fmt="png", title=folder.name):
+            rep.figure(p.stem, p.read_bytes(), p.stem.replace("envelope_", "envelope: "))
+    return rep
+
+
+def _study_modes(rep: Report, meta: dict) -> None:
+    rep.h2("Modes")
+    if not meta.get("scenario"):
+        rep.p("the study does not store its scenario")
+        return
+    try:
+        from vbi3d.scenario import Scenario
+
+        sc = Scenario.from_dict(meta["scenario"], source=str(meta.get("scenario_source", "")))
+    except Exception as exc:
+        rep.p(f"modes not listed: the bridge could not be rebuilt ({exc})")
+        return
+    b = sc.bridge
+    rep.table(["mode", "f [Hz]", "type", "damping ratio [–]"],
+              [[i + 1, f"{b.frequencies[i]:.4f}", b.types[i], _fmt(b.damping[i], 3)]
+               for i in range(b.n_modes)])
+
+
+def _envelope_blocks(rep: Report, env) -> None:
+    from vbi3d.post.checks import COMFORT_LEVELS, DECK_ACCELERATION_LIMITS
+    from vbi3d.post.plots import _column_label, display, envelope_groups
+
+    speed = np.asarray(env["speed_kmh"], dtype=float)
+    rep.h2("Envelope peaks")
+    rows = []
+    for group, cols in envelope_groups(env).items():
+        for c in cols:
+            y = np.asarray(env[c], dtype=float)
+            if not np.isfinite(y).any():
+                continue
+            low = c.split(".")[-1].startswith("min_")
+            i = int(np.nanargmin(y) if low else np.nanargmax(y))
+            k, lab = display(env.units[c])
+            rows.append([group, _column_label(c, env.units[c]), "min" if low else "max",
+                         _fmt(k * y[i]), lab, _fmt(speed[i])])
+    rep.table(["group", "quantity", "", "value", "unit", "at [km/h]"], rows)
+
+    rep.h2("Checks (screening of the envelope)")
+    checks = []
+
+    def screen(name, cols, limit, unit, source):
+        vals = [(np.nanmax(np.asarray(env[c], float)), c) for c in cols
+                if np.isfinite(np.asarray(env[c], float)).any()]
+        if not vals:
+            return
+        v, c = max(vals)
+        k, lab = display(unit)
+        i = int(np.nanargmax(np.asarray(env[c], float)))
+        checks.append([name, _fmt(k * v), _fmt(k * limit), lab, _fmt(k * (limit - v)),
+                       "pass" if v <= limit else "FAIL", f"{c} at {speed[i]:g} km/h", source])
+
+    cols = [c for c in env.names if c.endswith(".max_abs_az_m_s2") and not c.startswith("body.")]
+    screen("deck vertical acceleration (unfiltered)", cols, DECK_ACCELERATION_LIMITS["ballasted"],
+           "m/s2", "EN 1990 A2.4.4.2.1, ballasted [K]")
+    screen("car-body vertical acceleration", [c for c in ("body.max_abs_az_m_s2",) if c in env],
+           COMFORT_LEVELS["very good"], "m/s2", "EN 1990 A2 Table A2.9, very good [K]")
+    screen("wheel unloading dQ/Q0", [c for c in ("max_wheel_unloading_1",) if c in env], 0.6,
+           "1", "dQ/Q0 <= 0.6 [K]")
+    screen("wheel lift", [c for c in ("max_wheel_lift_m",) if c in env], 0.0, "m",
+           "no lift")
+    rep.table(["check", "value", "limit", "unit", "margin", "result", "where", "source"], checks)
+    rep.p("Screening only: the envelope keeps peaks, not time histories, so the deck "
+          "acceleration is not low-pass filtered as EN 1990 A2 asks. Run 'vbi3d check' on a "
+          "case kept with 'vbi3d sweep --keep-histories' for the full checks.")
+
+    rep.h2("Envelope")
+    shown = [c for c in env.names if env[c].dtype.kind in "fiu" or c == "status"]
+    header = []
+    for c in shown:
+        k, lab = display(env.units.get(c, ""))
+        header.append(c if c in ("speed_kmh", "seed", "status") else
+                      _column_label(c, env.units.get(c, "")))
+    rows = []
+    for i in range(len(env)):
+        row = []
+        for c in shown:
+            v = env[c][i]
+            k, _ = display(env.units.get(c, ""))
+            row.append(str(v) if env[c].dtype.kind not in "f" else
+                       _fmt(v if c == "speed_kmh" else k * v))
+        rows.append(row)
+    rep.table(header, rows)
