@@ -86,11 +86,10 @@ def _nonempty(path):
 
 
 # -- vbi3d plot --------------------------------------------------------------------------------
-@pytest.mark.parametrize("fmt", ["png", "svg"])
-def test_plot_writes_time_histories(run_file, tmp_path, fmt, capsys):
-    assert main(["plot", str(run_file), "-o", str(tmp_path), "--format", fmt]) == 0
+def test_plot_writes_time_histories(run_file, tmp_path, capsys):
+    assert main(["plot", str(run_file), "-o", str(tmp_path), "--format", "svg"]) == 0
     for kind in ("sections", "vehicles", "contact", "modal"):
-        assert _nonempty(tmp_path / f"{kind}.{fmt}"), kind
+        assert _nonempty(tmp_path / f"{kind}.svg"), kind
     assert "wrote" in capsys.readouterr().out
 
 
@@ -136,10 +135,19 @@ def test_plot_study_envelopes(tmp_path):
     assert main(["plot", str(tmp_path)]) == 0
     for g in groups:
         assert _nonempty(tmp_path / f"envelope_{g}.png"), g
-    # a study report from the same folder
+
+
+def test_report_of_a_study(tmp_path):
+    """Two groups of columns (deflection, acceleration): two embedded figures."""
+    speeds = np.array([100.0, 150.0, 200.0])
+    Envelope({"speed_kmh": speeds, "mid.max_down_uz_m": 1e-3 * speeds / 100,
+              "mid.max_abs_az_m_s2": np.array([0.5, 4.0, 1.0])}).to_csv(tmp_path / "envelope.csv")
     assert main(["report", str(tmp_path), "-o", str(tmp_path / "study.html")]) == 0
     text = (tmp_path / "study.html").read_text()
-    assert "Envelope peaks" in text and text.count("data:image/png;base64,") == len(groups)
+    assert "<h2>Envelope peaks</h2>" in text and "<h2>Envelope</h2>" in text
+    assert text.count("data:image/png;base64,") == 2
+    # the screening check flags 4 m/s2 > 3.5 m/s2 (EN 1990 A2, ballasted) at 150 km/h
+    assert '<td class="fail">FAIL</td>' in text and "at 150 km/h" in text
 
 
 # -- vbi3d report ------------------------------------------------------------------------------
@@ -159,13 +167,24 @@ def test_report_html_is_self_contained(run_file, tmp_path):
     assert 'src="http' not in text and "<link" not in text
 
 
-def test_report_markdown(run_file, tmp_path):
-    out = tmp_path / "r.md"
-    assert main(["report", str(run_file), "-o", str(out), "--markdown"]) == 0
-    text = out.read_text()
-    assert "## Checks" in text and "| mode | f [Hz] |" in text
-    links = re.findall(r"\]\((r_files/[^)]+\.png)\)", text)
-    assert len(links) >= 4 and all(_nonempty(tmp_path / p) for p in links)
+def test_report_markdown(tmp_path):
+    """Markdown rendering: tables as pipes, figures written beside the file and linked."""
+    from vbi3d.post.report import Report, to_markdown, write_report
+
+    png = b"\x89PNG\r\n\x1a\n" + bytes(300)
+    rep = Report("t")
+    rep.table(["mode", "f [Hz]"], [[1, "8.0"], [2, "a|b"]])
+    rep.figure("fig1", png, "a figure")
+    text = to_markdown(rep, tmp_path / "r_files", "r_files")
+    assert "| mode | f [Hz] |" in text and "a\\|b" in text
+    assert "![a figure](r_files/fig1.png)" in text
+    assert (tmp_path / "r_files" / "fig1.png").read_bytes() == png
+    # a study report as Markdown through write_report
+    Envelope({"speed_kmh": np.array([100.0]), "mid.max_abs_az_m_s2": np.array([0.5])}
+             ).to_csv(tmp_path / "envelope.csv")
+    md = write_report(tmp_path, tmp_path / "s.md", markdown=True)
+    links = re.findall(r"\]\((s_files/[^)]+\.png)\)", md.read_text())
+    assert len(links) == 1 and _nonempty(tmp_path / links[0])
 
 
 # -- vbi3d view --------------------------------------------------------------------------------
