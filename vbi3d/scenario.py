@@ -242,6 +242,7 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
             entry_time=t.float("entry_time_s", 0.0, nonnegative=True),
             hunting_amplitude=t.float("hunting_amplitude_m", 0.0, nonnegative=True),
             hunting_wavelength=t.float("hunting_wavelength_m", 20.0, positive=True),
+            hunting_seed=t.int("hunting_seed", 0, minimum=0),
             name=name,
         ))
         t.finish()

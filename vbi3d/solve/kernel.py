@@ -120,16 +120,21 @@ def _rail_forces(nU, u_nr, r_off, u_flag, Hm, Ph, r, rd, ra, Pc):
         o = r_off[e]
         nr = u_nr[e]
         fv, fa = u_flag[e, 0], u_flag[e, 1]
+        Hr, Hv, Ha = Hm[e, 0], Hm[e, 1], Hm[e, 2]
+        re, rde, rae = r[o:o + nr], rd[o:o + nr], ra[o:o + nr]
         for a in range(nr):
             acc = Ph[o + a]
+            row = Hr[a]
             for b in range(nr):
-                acc += Hm[e, 0, a, b] * r[o + b]
+                acc += row[b] * re[b]
             if fv:
+                row = Hv[a]
                 for b in range(nr):
-                    acc += Hm[e, 1, a, b] * rd[o + b]
+                    acc += row[b] * rde[b]
             if fa:
+                row = Ha[a]
                 for b in range(nr):
-                    acc += Hm[e, 2, a, b] * ra[o + b]
+                    acc += row[b] * rae[b]
             Pc[o + a] = acc
 
 
@@ -148,7 +153,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             t_x0, t_len, t_nseg, t_coef, t_act, t_nact,
             in_track, in_vert, in_weight, in_sign, in_vx, X, R_irr, RD_irr, RA_irr,
             u_n, u_nr, u_off, r_off, u_flag, Kg, KM, KC, Gr, Mrf, Crf, Bm, Sm, Hm,
-            c_unit, c_w, c_k, c_c, c_one, c_open, c_input,
+            c_unit, c_nnz, c_col, c_val, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
             want_open):
     c0, c1, c2, c3, c4, c5 = c[0], c[1], c[2], c[3], c[4], c[5]
@@ -186,8 +191,6 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     u1 = np.empty(d)
     ud1 = np.empty(d)
     ua1 = np.empty(d)
-    full_u = np.empty(c_w.shape[1])
-    full_v = np.empty(c_w.shape[1])
     A = np.empty((m, m))
     G = np.empty((w, m))
     Psi = np.empty((w, m))
@@ -220,19 +223,24 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         # unit histories: hu = Kinv (g + M vm + C vc); Ph = g_r + Mrf vm + Crf vc - B hu
         for e in range(nU):
             n, nr, o, orr = u_n[e], u_nr[e], u_off[e], r_off[e]
+            KMe, KCe, Be = KM[e], KC[e], Bm[e]
+            vme, vce, hue = vm[o:o + n], vc[o:o + n], hu[o:o + n]
             for a in range(n):
                 acc = Kg[e, a]
+                row1, row2 = KMe[a], KCe[a]
                 for b in range(n):
-                    acc += KM[e, a, b] * vm[o + b] + KC[e, a, b] * vc[o + b]
-                hu[o + a] = acc
+                    acc += row1[b] * vme[b] + row2[b] * vce[b]
+                hue[a] = acc
             mc = u_flag[e, 2]
             for a in range(nr):
                 acc = Gr[e, a]
+                row = Be[a]
                 for b in range(n):
-                    acc -= Bm[e, a, b] * hu[o + b]
+                    acc -= row[b] * hue[b]
                 if mc:
+                    row1, row2 = Mrf[e, a], Crf[e, a]
                     for b in range(n):
-                        acc += Mrf[e, a, b] * vm[o + b] + Crf[e, a, b] * vc[o + b]
+                        acc += row1[b] * vme[b] + row2[b] * vce[b]
                 Ph[orr + a] = acc
 
         # -- the wheel-rail compatibility loop --------------------------------------------
@@ -325,16 +333,21 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         for e in range(nU):
             n, nr, o, orr = u_n[e], u_nr[e], u_off[e], r_off[e]
             fv, fa = u_flag[e, 0], u_flag[e, 1]
+            Sr, Sv, Sa = Sm[e, 0], Sm[e, 1], Sm[e, 2]
+            re, rde, rae = r[orr:orr + nr], rd[orr:orr + nr], ra[orr:orr + nr]
             for a in range(n):
                 acc = hu[o + a]
+                row = Sr[a]
                 for b in range(nr):
-                    acc += Sm[e, 0, a, b] * r[orr + b]
+                    acc += row[b] * re[b]
                 if fv:
+                    row = Sv[a]
                     for b in range(nr):
-                        acc += Sm[e, 1, a, b] * rd[orr + b]
+                        acc += row[b] * rde[b]
                 if fa:
+                    row = Sa[a]
                     for b in range(nr):
-                        acc += Sm[e, 2, a, b] * ra[orr + b]
+                        acc += row[b] * rae[b]
                 u1[o + a] = acc
         for k in range(d):
             du = u1[k] - U[step - 1, k]
@@ -343,19 +356,20 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         # one-sided contacts: open in tension, close on penetration
         changed = False
         for cc in range(c_unit.shape[0]):
+            # relative displacement wheel - rail: a sparse row over the unit's [free, rail]
             e = c_unit[cc]
-            n, nr, o, orr = u_n[e], u_nr[e], u_off[e], r_off[e]
-            for a in range(n):
-                full_u[a] = u1[o + a]
-                full_v[a] = ud1[o + a]
-            for a in range(nr):
-                full_u[n + a] = r[orr + a]
-                full_v[n + a] = rd[orr + a]
+            n, o, orr = u_n[e], u_off[e], r_off[e]
             gap = 0.0
             gv = 0.0
-            for a in range(n + nr):
-                gap += c_w[cc, a] * full_u[a]
-                gv += c_w[cc, a] * full_v[a]
+            for a in range(c_nnz[cc]):
+                col = c_col[cc, a]
+                val = c_val[cc, a]
+                if col < n:
+                    gap += val * u1[o + col]
+                    gv += val * ud1[o + col]
+                else:
+                    gap += val * r[orr + col - n]
+                    gv += val * rd[orr + col - n]
             GAP[step, c_input[cc]] = gap
             want_open[cc] = c_open[cc]
             if c_one[cc]:
@@ -451,7 +465,6 @@ def pack(system) -> dict:
     nC = len(contacts)
     arrays.update(
         c_unit=np.array([e for e, _, _ in contacts], dtype=np.int64),
-        c_w=np.zeros((nC, nmax + rmax)),
         c_k=np.array([c.k for _, _, c in contacts], dtype=float),
         c_c=np.array([c.c for _, _, c in contacts], dtype=float),
         c_one=np.array([c.one_sided for _, _, c in contacts], dtype=np.bool_),
@@ -459,11 +472,15 @@ def pack(system) -> dict:
         c_input=np.zeros(nC, dtype=np.int64),
         c_index=[(e, j) for e, j, _ in contacts],
     )
+    nnz = max([int(np.count_nonzero(c.w)) for _, _, c in contacts] + [1])
+    arrays.update(c_nnz=np.zeros(nC, dtype=np.int64), c_col=np.zeros((nC, nnz), dtype=np.int64),
+                  c_val=np.zeros((nC, nnz)))
     for cc, (e, _, c) in enumerate(contacts):
         unit = units[e]
-        n = unit.model.n_dofs
-        arrays["c_w"][cc, :n] = c.w[:n]
-        arrays["c_w"][cc, n : n + unit.model.n_rail] = c.w[n:]
+        cols = np.flatnonzero(c.w)
+        arrays["c_nnz"][cc] = len(cols)
+        arrays["c_col"][cc, : len(cols)] = cols
+        arrays["c_val"][cc, : len(cols)] = c.w[cols]
         name = _contact_rail(unit.model, c)
         arrays["c_input"][cc] = unit.inputs[unit.model.rail_names.index(name)]
     (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], arrays["t_coef"], arrays["t_act"],
@@ -532,7 +549,7 @@ def run_compiled(system, history, progress=None, chunk: int = 2000):
             arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"], arr["u_flag"], arr["Kg"],
             arr["KM"], arr["KC"],
             arr["Gr"], arr["Mrf"], arr["Crf"], arr["Bm"], arr["Sm"], arr["Hm"],
-            arr["c_unit"], arr["c_w"], arr["c_k"], arr["c_c"], arr["c_one"], arr["c_open"],
+            arr["c_unit"], arr["c_nnz"], arr["c_col"], arr["c_val"], arr["c_k"], arr["c_c"], arr["c_one"], arr["c_open"],
             arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_hist, history.ua, history.P,
             history.r, history.iterations, history.lifted, history.gap, want_open,

@@ -61,8 +61,10 @@ class TrainRun:
     entry_time : float
         Time at which the first axle reaches the bridge [s] (plus the approach run).
     hunting_amplitude, hunting_wavelength : float
-        Kinematic wheelset hunting y = A sin(2 pi s / L_w) added to the lateral rail inputs
-        (seed 004 Eqs. 9-10) [m]; zero amplitude for none.
+        Kinematic wheelset hunting y_h = A sin(2 pi x / L_h + phi) added to the lateral rail
+        inputs (seed 004 Eqs. 9-10) [m]; zero amplitude for none.
+    hunting_seed : int
+        Seed of the random phase phi of each axle (uniform in [0, 2 pi)).
     name : str
     """
 
@@ -73,6 +75,7 @@ class TrainRun:
     entry_time: float = 0.0
     hunting_amplitude: float = 0.0
     hunting_wavelength: float = 20.0
+    hunting_seed: int = 0
     name: str = ""
 
 
@@ -368,14 +371,23 @@ def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
                 rows, weight = ((2,) if inp["side"] > 0 else (3,)), inp["sign"]
             r[:, i] = weight * sum(values[j][:, col] for j in rows)
             rd[:, i] = inp["vx"] * weight * sum(slopes[j][:, col] for j in rows)
+    phases = {}
     for i, inp in enumerate(inputs):
         run = runs[inp["run"]]
         if not inp["vertical"] and run.hunting_amplitude > 0:
-            # kinematic hunting of the wheelset relative to the track (vehicle frame)
-            s = (x[:, i] - x[0, i]) * np.sign(inp["vx"])  # distance run
+            # kinematic hunting of the wheelset relative to the track (vehicle frame), with a
+            # random phase per axle: y_h = A sin(2 pi x / L_h + phi)
+            if inp["run"] not in phases:
+                n_axles = run.train.n_axles
+                rng = np.random.default_rng(run.hunting_seed)
+                phases[inp["run"]] = dict(zip(sorted({j["behind"] for j in inputs
+                                                      if j["run"] == inp["run"]}),
+                                              rng.uniform(0, 2 * np.pi, n_axles), strict=False))
+            phi = phases[inp["run"]][inp["behind"]]
             k = 2 * np.pi / run.hunting_wavelength
-            r[:, i] += run.hunting_amplitude * np.sin(k * s)
-            rd[:, i] += run.hunting_amplitude * k * abs(inp["vx"]) * np.cos(k * s)
+            arg = k * x[:, i] + phi
+            r[:, i] += run.hunting_amplitude * np.sin(arg)
+            rd[:, i] += run.hunting_amplitude * k * inp["vx"] * np.cos(arg)
     ra = np.gradient(rd, dt, axis=0) if n > 2 else np.zeros_like(rd)
     return r, rd, ra
 

@@ -1,0 +1,107 @@
+"""The compiled loop (kernel.py) against the reference NumPy loop (engine.py), and hunting.
+
+The two implement the same algorithm; on the same problem they must agree to round-off amplified
+by the iteration tolerance (1e-8): relative 1e-6 on displacements and forces, 1e-5 on
+accelerations, which Newmark obtains from displacement differences times 4/dt^2 (seen: 1e-10 to
+2e-6).
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vbi3d.scenario import Scenario
+from vbi3d.solve import kernel
+from vbi3d.solve.engine import integrate
+from vbi3d.solve.system import build_system
+from vbi3d.vehicle.train import Train
+
+pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba not installed")
+
+BOX = {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 8.0, "Iy_m4": 8.0, "Iz_m4": 30.0, "J_m4": 10.0,
+       "mass_kg_per_m": 2.0e4, "polar_mass_kgm2_per_m": 3.0e5}
+
+
+def scenario(model, *, dimension="3d", coupling="iterative", irregularity=True, dt=1e-3,
+             hunting=0.0):
+    d = {
+        "bridge": {"n_modes": 12, "damping_ratio": 0.02,
+                   "beam": {"spans_m": [24.0, 24.0], "elements_per_span": 8, "section": BOX}},
+        "track": [{"name": "T1", "eccentricity_m": 2.0, "height_m": 1.0}],
+        "train": [{"model": model, "track": "T1", "speed_kmh": 250.0,
+                   "hunting_amplitude_m": hunting, "hunting_wavelength_m": 18.0}],
+        "analysis": {"dimension": dimension, "coupling": coupling, "dt_s": dt,
+                     "free_vibration_s": 0.1, "approach_m": 25.0},
+        "output": {"sections_m": [12.0]},
+    }
+    if irregularity:
+        d["irregularity"] = {"kind": "fra-psd", "fra_class": 5, "seed": 3}
+    return Scenario.from_dict(d)
+
+
+def both(sc, units=None):
+    runs = list(sc.runs)
+    if units is not None:
+        runs = [dataclasses.replace(runs[0], train=Train("t", units))]
+    out = []
+    for compiled in (True, False):
+        system = build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
+        out.append(integrate(system, compiled=compiled))
+    return out
+
+
+def close(a, b):
+    for name, tol in (("q", 1e-6), ("u", 1e-6), ("P", 1e-6), ("r", 1e-6), ("qa", 1e-5),
+                      ("ua", 1e-5)):
+        x, y = getattr(a, name), getattr(b, name)
+        scale = max(np.abs(y).max(), 1e-30)
+        assert np.abs(x - y).max() <= tol * scale, name
+    np.testing.assert_array_equal(a.lifted, b.lifted)
+
+
+@pytest.mark.parametrize("dimension", ["3d", "2d"])
+def test_rail_following_car_same_in_both_loops(dimension):
+    sc = scenario("etr500y-passenger-car", dimension=dimension)
+    a, b = both(sc, sc.runs[0].train.units * 2)
+    close(a, b)
+    assert a.iterations[1:].mean() == pytest.approx(b.iterations[1:].mean(), abs=0.05)
+
+
+def test_direct_coupling_same_in_both_loops():
+    sc = scenario("etr500y-passenger-car", coupling="direct")
+    a, b = both(sc)
+    close(a, b)
+
+
+def test_wheelset_dofs_and_hunting_same_in_both_loops():
+    sc = scenario("ktx-power-car", hunting=2e-3, dt=5e-4)
+    a, b = both(sc)
+    close(a, b)
+
+
+def test_hunting_adds_a_sine_of_the_stated_wavelength():
+    # seed 004 Eq. 10: y_h(x) = A sin(2 pi x / L_h + phi) on the lateral rail inputs; on a smooth
+    # track it is all there is, exactly.
+    sc = scenario("etr500y-passenger-car", irregularity=False, hunting=3e-3)
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    r, rd, _ = system.irr
+    lateral = ~system.input_vertical
+    x = system.x[:, lateral]
+    y = r[:, lateral]
+    assert np.abs(y).max() == pytest.approx(3e-3, rel=1e-3)
+    k = 2 * np.pi / 18.0
+    # fit A sin(k x + phi) = a sin(k x) + b cos(k x) per input: residual must vanish
+    for i in range(y.shape[1]):
+        basis = np.column_stack([np.sin(k * x[:, i]), np.cos(k * x[:, i])])
+        coef, *_ = np.linalg.lstsq(basis, y[:, i], rcond=None)
+        assert np.hypot(*coef) == pytest.approx(3e-3, rel=1e-9)
+        assert np.abs(basis @ coef - y[:, i]).max() < 1e-12
+    # left and right wheels of an axle share the phase; axles differ
+    np.testing.assert_allclose(y[:, 0], y[:, 1])
+    assert not np.allclose(y[:, 0], y[:, 2])
+    # the rail velocity is V dy/dx
+    dx = x[1] - x[0]
+    np.testing.assert_allclose(rd[1:-1, lateral][:, 0],
+                               (y[2:, 0] - y[:-2, 0]) / (2 * dx[0] / 250.0 * 3.6), rtol=2e-3,
+                               atol=1e-6)
