@@ -350,6 +350,8 @@ ENVELOPE_GROUPS = (
     ("deflection", "Deck deflections and DAF", lambda c, u: u == "m" or c.endswith("daf_1")),
 )
 _NOT_PLOTTED = ("speed_kmh", "seed", "n_seeds_1")
+_QUANTITY = {"m": "displacement", "rad": "rotation", "m/s2": "acceleration",
+             "rad/s2": "angular acceleration", "1": "ratio", "s": "time", "N": "force"}
 
 
 def envelope_groups(env) -> dict:
@@ -397,7 +399,7 @@ def plot_envelope(env, folder: str | Path, *, fmt: str = "png", title: str = "")
                                   label=_column_label(c, unit))
                 if seeds:
                     ax.plot(speed, y, ".", ms=3, color=line.get_color(), alpha=0.5)
-            ax.set_ylabel(f"[{lab}]" if lab else "", fontsize=8)
+            ax.set_ylabel(f"{_QUANTITY.get(unit, '')} [{lab}]" if lab else "", fontsize=8)
             ax.legend(fontsize=7, loc="best")
         _finish(fig, axes, "train speed [km/h]",
                 f"{titles.get(group, group)} vs speed" + (f": {title}" if title else ""))
@@ -413,7 +415,7 @@ def _by_speed(speed: np.ndarray, y: np.ndarray):
     return v, mean
 
 
-def _column_label(col: str, unit: str) -> str:
+def _column_label(col: str, unit: str, *, with_unit: bool = True) -> str:
     """``x10m.max_down_uz_m`` -> ``x10m max_down_uz [mm]``: the name without its unit suffix."""
     k, lab = display(unit)
     base = col
@@ -423,7 +425,8 @@ def _column_label(col: str, unit: str) -> str:
             if tail in ("", ".mean") or re.fullmatch(r"\.p[\d.]+", tail):
                 base = head + tail
                 break
-    return base.replace(".", " ") + (f" [{lab}]" if lab and lab != "–" else "")
+    tail = f" [{lab}]" if with_unit and lab and lab != "–" else ""
+    return base.replace(".", " ") + tail
 
 
 def plot_study(folder: str | Path, out: str | Path | None = None, *, fmt: str = "png"

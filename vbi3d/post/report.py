@@ -371,7 +371,8 @@ def _envelope_blocks(rep: Report, env) -> None:
             low = c.split(".")[-1].startswith("min_")
             i = int(np.nanargmin(y) if low else np.nanargmax(y))
             k, lab = display(env.units[c])
-            rows.append([group, _column_label(c, env.units[c]), "min" if low else "max",
+            rows.append([group, _column_label(c, env.units[c], with_unit=False),
+                         "min" if low else "max",
                          _fmt(k * y[i]), lab, _fmt(speed[i])])
     rep.table(["group", "quantity", "", "value", "unit", "at [km/h]"], rows)
 
