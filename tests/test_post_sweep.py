@@ -316,3 +316,13 @@ def test_lost_worker_is_replaced(beam, tmp_path, monkeypatch):
                        on_case=lambda case, row: computed.append(case.speed_kmh))
     assert (tmp_path / "died").exists()
     assert sorted(computed) == speeds and len(env) == 4
+
+
+def test_envelope_carries_the_checks(whole):
+    """Each case's governing check values are columns (with units) of the envelope; the deck
+    acceleration check of a moving-load train is there, and is the filtered peak (never above
+    the unfiltered one, a low-pass cannot raise a peak by more than its ripple here)."""
+    env, _ = whole
+    col = "check.deck_vertical_acceleration_m_s2"
+    assert col in env.names and env.units[col] == "m/s2"
+    assert np.all(env[col] <= env["mid.max_abs_az_m_s2"] * 1.05)

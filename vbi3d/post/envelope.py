@@ -275,7 +275,20 @@ def envelope_row(summary: dict, static: dict | None = None, *, dt: float | None 
     steps = summary.get("wheel_lift_steps", 0) or 0
     row["wheel_lift_time_s"] = steps * dt if dt else math.nan
     row["max_wheel_lift_m"] = summary.get("max_lift_m", 0.0) or 0.0
+    for name, (value, unit) in summary.get("checks", {}).items():
+        row[f"check.{_slug(name)}_{_unit_suffix(unit)}"] = value
     return row
+
+
+def _slug(name: str) -> str:
+    """'derailment quotient Y/Q' -> 'derailment_quotient_y_q' (a column-name stem)."""
+    out = "".join(c.lower() if c.isalnum() else "_" for c in name)
+    return "_".join(p for p in out.split("_") if p)
+
+
+def _unit_suffix(unit: str) -> str:
+    return {"1": "1", "m/s2": "m_s2", "m/s^2": "m_s2", "N": "N", "m": "m", "rad": "rad"}.get(
+        unit, _slug(unit) or "1")
 
 
 def seed_statistics(env: Envelope, percentile: float = 95.0) -> Envelope:

@@ -207,8 +207,16 @@ def _run_case(base: _Base | None, speed_kmh: float, seed, keep: bool):
     sc = _case_scenario(base, seed).with_speed(speed_kmh)
     result = run(sc)
     summary = result.summary()
+    summary["checks"] = _check_values(result)
     dt = float(result.attrs["dt_s"])
     return summary, dt, (result if keep else None), time.perf_counter() - t0
+
+
+def _check_values(result) -> dict:
+    """Governing values of the deck, comfort and running-safety checks (name -> value, unit)."""
+    from vbi3d.post.checks import check_result
+
+    return {row.name: [float(row.value), row.unit] for row in check_result(result).rows}
 
 
 @contextlib.contextmanager
