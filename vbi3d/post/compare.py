@@ -192,7 +192,7 @@ def _min_axle_ratio(result):
 
 def plot_comparison(cmp: Comparison, folder: str | Path, *, fmt: str = "png") -> list[Path]:
     """Overlaid mid-span (every output section) deflection and acceleration of the three runs."""
-    from vbi3d.post.plots import _pyplot, _save, display
+    from vbi3d.post.plots import _layout, _pyplot, _save, display
 
     plt = _pyplot()
     out = []
@@ -216,7 +216,7 @@ def plot_comparison(cmp: Comparison, folder: str | Path, *, fmt: str = "png") ->
         speed = f", {cmp.speed_kmh:g} km/h" if cmp.speed_kmh else ""
         fig.suptitle(f"Section {name} (x = {x:g} m): moving loads vs 2D vs 3D VBI{speed}",
                      fontsize=10)
-        fig.tight_layout()
+        _layout(fig)
         out.append(_save(fig, Path(folder) / f"compare_{_safe(name)}.{fmt}"))
     return out
 

@@ -74,14 +74,24 @@ def _save(fig, path: str | Path, dpi: int = 110) -> Path:
 def _finish(fig, axes, xlabel: str, title: str) -> None:
     for ax in np.ravel(axes):
         ax.grid(True, lw=0.3)
-    np.ravel(axes)[-1].set_xlabel(xlabel)
+    for ax in np.atleast_2d(axes)[-1]:
+        ax.set_xlabel(xlabel)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    _layout(fig)
+
+
+def _layout(fig) -> None:
+    """Fixed margins in inches (a tight layout costs a second draw of every figure)."""
+    w, h = fig.get_size_inches()
+    ncols = fig.axes[0].get_gridspec().ncols if fig.axes else 1
+    fig.subplots_adjust(left=0.85 / w, right=1 - 0.2 / w, bottom=0.55 / h, top=1 - 0.45 / h,
+                        hspace=0.3, wspace=0.9 / (w / ncols))
 
 
 def _label(result) -> str:
     a = result.attrs
-    src = Path(str(a.get("scenario_source", ""))).name
+    src = str(a.get("scenario_source", ""))
+    src = "" if src.startswith("<") else Path(src).name
     parts = [p for p in (src, a.get("interaction"), a.get("dimension")) if p]
     if a.get("status") and a.get("status") != "finished":
         parts.append(f"status {a['status']}")
