@@ -57,9 +57,12 @@ def _locate(x0, length, nseg, x):
 
 
 @_njit
-def _shapes(x_row, t_x0, t_len, t_nseg, t_coef, t_act, t_nact, in_track, in_vert, in_weight,
-            in_sign, psi_idx, psi, dpsi, ddpsi, psi_n, derivatives):
-    """Sparse rail-input shapes at positions x_row: for input i, psi_n[i] modes psi_idx[i, :]."""
+def _shapes(x_row, t_x0, t_len, t_nseg, t_act, t_nact, in_track, in_class, k_coef,
+            psi_idx, psi, dpsi, ddpsi, psi_n, derivatives):
+    """Sparse rail-input shapes at positions x_row: for input i, psi_n[i] modes psi_idx[i, :].
+
+    ``k_coef[c, s, a]`` holds the cubic of the a-th active mode of segment s for input class c
+    (track, direction, lateral position and sign: the rail-level shape s_i psi_i)."""
     w = x_row.shape[0]
     for i in range(w):
         k = in_track[i]
@@ -70,22 +73,14 @@ def _shapes(x_row, t_x0, t_len, t_nseg, t_coef, t_act, t_nact, in_track, in_vert
         L = t_len[k, s]
         na = t_nact[k, s]
         psi_n[i] = na
-        qa = 0 if in_vert[i] else 1  # z or y
-        wgt = in_weight[i]
-        sg = in_sign[i]
+        cf = k_coef[in_class[i], s]
         for a in range(na):
-            j = t_act[k, s, a]
-            ca = t_coef[k, qa, s, j]
-            cr = t_coef[k, 2, s, j]
-            c0 = ca[0] + wgt * cr[0]
-            c1 = ca[1] + wgt * cr[1]
-            c2 = ca[2] + wgt * cr[2]
-            c3 = ca[3] + wgt * cr[3]
-            psi_idx[i, a] = j
-            psi[i, a] = sg * (c0 + xi * (c1 + xi * (c2 + xi * c3)))
+            c0, c1, c2, c3 = cf[a, 0], cf[a, 1], cf[a, 2], cf[a, 3]
+            psi_idx[i, a] = t_act[k, s, a]
+            psi[i, a] = c0 + xi * (c1 + xi * (c2 + xi * c3))
             if derivatives:
-                dpsi[i, a] = sg * (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) / L
-                ddpsi[i, a] = sg * (2.0 * c2 + 6.0 * xi * c3) / (L * L)
+                dpsi[i, a] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) / L
+                ddpsi[i, a] = (2.0 * c2 + 6.0 * xi * c3) / (L * L)
 
 
 @_njit
@@ -150,8 +145,8 @@ def _modal_forces(w, psi_idx, psi, psi_n, Pc, Qf):
 @_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             kb, two_zw,
-            t_x0, t_len, t_nseg, t_coef, t_act, t_nact,
-            in_track, in_vert, in_weight, in_sign, in_vx, X, R_irr, RD_irr, RA_irr,
+            t_x0, t_len, t_nseg, t_act, t_nact, in_class, k_coef,
+            in_track, in_vx, X, R_irr, RD_irr, RA_irr,
             u_n, u_nr, u_off, r_off, u_flag, Kg, KM, KC, Gr, Mrf, Crf, Bm, Sm, Hm,
             c_unit, c_nnz, c_col, c_val, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
@@ -199,8 +194,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     rhs = np.empty(m)
 
     for step in range(start, stop):
-        _shapes(X[step], t_x0, t_len, t_nseg, t_coef, t_act, t_nact, in_track, in_vert,
-                in_weight, in_sign, psi_idx, psi, dpsi, ddpsi, psi_n, derivatives)
+        _shapes(X[step], t_x0, t_len, t_nseg, t_act, t_nact, in_track, in_class, k_coef,
+                psi_idx, psi, dpsi, ddpsi, psi_n, derivatives)
         for j in range(m):
             q, qd, qa = Q[step - 1, j], QD[step - 1, j], QA[step - 1, j]
             bm[j] = c0 * q + c2 * qd + c3 * qa
@@ -437,6 +432,26 @@ def _track_arrays(system):
     return x0, length, nseg, coef, act, nact
 
 
+def _input_classes(system, t_coef, act, nact):
+    """Rail-level cubic coefficients of the active modes, one table per input class.
+
+    A class is (track, vertical or lateral, weight y_w or -h, sign s_i); the coefficients of
+    s_i (phi_z|y + weight phi_rx) are combined here once, not in every step."""
+    keys = list(zip(system.input_track.tolist(), system.input_vertical.tolist(),
+                    system.input_weight.tolist(), system.input_sign.tolist(), strict=True))
+    classes = sorted(set(keys))
+    in_class = np.array([classes.index(k) for k in keys], dtype=np.int64)
+    T, _, S, m, _ = t_coef.shape
+    amax = act.shape[2]
+    k_coef = np.zeros((max(len(classes), 1), S, amax, 4))
+    for c, (k, vertical, weight, sign) in enumerate(classes):
+        base = t_coef[k, 0 if vertical else 1] + weight * t_coef[k, 2]  # (S, m, 4)
+        for s in range(S):
+            na = nact[k, s]
+            k_coef[c, s, :na] = sign * base[s, act[k, s, :na]]
+    return in_class, k_coef
+
+
 def pack(system) -> dict:
     """Flat arrays of a :class:`~vbi3d.solve.system.CoupledSystem` for the kernel."""
     units = system.units
@@ -483,8 +498,10 @@ def pack(system) -> dict:
         arrays["c_val"][cc, : len(cols)] = c.w[cols]
         name = _contact_rail(unit.model, c)
         arrays["c_input"][cc] = unit.inputs[unit.model.rail_names.index(name)]
-    (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], arrays["t_coef"], arrays["t_act"],
+    (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], t_coef, arrays["t_act"],
      arrays["t_nact"]) = _track_arrays(system)
+    arrays["in_class"], arrays["k_coef"] = _input_classes(system, t_coef, arrays["t_act"],
+                                                          arrays["t_nact"])
     feedback = any(np.any(np.asarray(H) != 0.0) for u in units for H in u.H)
     arrays["feedback"] = bool(feedback)
     # rail velocities/accelerations (and the shape derivatives they need) only when used
@@ -543,9 +560,10 @@ def run_compiled(system, history, progress=None, chunk: int = 2000):
         code, at, resid = _kernel(
             step, stop, np.array(nm.c), a.coupling == "direct", a.tolerance, a.max_iterations,
             arr["feedback"], arr["derivatives"], kb, two_zw,
-            arr["t_x0"], arr["t_len"], arr["t_nseg"], arr["t_coef"], arr["t_act"], arr["t_nact"],
-            system.input_track.astype(np.int64), system.input_vertical, system.input_weight,
-            system.input_sign, system.input_vx, system.x, r_irr, rd_irr, ra_irr,
+            arr["t_x0"], arr["t_len"], arr["t_nseg"], arr["t_act"], arr["t_nact"],
+            arr["in_class"], arr["k_coef"],
+            system.input_track.astype(np.int64), system.input_vx, system.x, r_irr, rd_irr,
+            ra_irr,
             arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"], arr["u_flag"], arr["Kg"],
             arr["KM"], arr["KC"],
             arr["Gr"], arr["Mrf"], arr["Crf"], arr["Bm"], arr["Sm"], arr["Hm"],
