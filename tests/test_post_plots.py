@@ -125,11 +125,13 @@ def test_plot_study_envelopes(tmp_path):
         cols[f"{name}.daf_1"] = 1.0 + speeds / 1000
     cols |= {"body.max_abs_az_m_s2": 0.001 * speeds, "body.max_abs_ay_m_s2": np.full(3, np.nan),
              "min_wheel_load_ratio_1": 1 - speeds / 1000, "max_wheel_unloading_1": speeds / 1000,
-             "wheel_lift_time_s": np.zeros(3), "max_wheel_lift_m": np.zeros(3)}
+             "wheel_lift_time_s": np.zeros(3), "max_wheel_lift_m": np.zeros(3),
+             "check.derailment_quotient_y_q_1": np.full(3, 0.3)}
     env = Envelope(cols)
     env.to_csv(tmp_path / "envelope.csv")
     groups = envelope_groups(Envelope.read_csv(tmp_path / "envelope.csv"))
-    assert set(groups) == {"deflection", "acceleration", "twist", "car_body", "wheel_load"}
+    assert set(groups) == {"deflection", "acceleration", "twist", "car_body", "wheel_load",
+                           "checks"}
     plotted = {c for g in groups.values() for c in g}
     assert plotted == set(cols) - {"speed_kmh", "status"}
     assert main(["plot", str(tmp_path)]) == 0

@@ -353,6 +353,7 @@ def plot_result(result, folder: str | Path, *, fmt: str = "png",
 # -- envelopes of a speed sweep --------------------------------------------------------------
 #: Envelope groups, in display order: (name, title, test on (column, unit)).
 ENVELOPE_GROUPS = (
+    ("checks", "Check values (vbi3d check)", lambda c, u: c.startswith("check.")),
     ("car_body", "Car-body accelerations", lambda c, u: c.startswith("body.")),
     ("wheel_load", "Wheel loads and wheel lift", lambda c, u: "wheel" in c or "lift" in c),
     ("twist", "Deck twist", lambda c, u: u == "rad"),
