@@ -105,3 +105,24 @@ def test_hunting_adds_a_sine_of_the_stated_wavelength():
     np.testing.assert_allclose(rd[1:-1, lateral][:, 0],
                                (y[2:, 0] - y[:-2, 0]) / (2 * dx[0] / 250.0 * 3.6), rtol=2e-3,
                                atol=1e-6)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_interrupted_run_keeps_its_finished_steps(compiled):
+    """Ctrl-C (a KeyboardInterrupt raised in the progress callback) ends the loop with status
+    "interrupted"; the steps done equal those of an uninterrupted run, bit for bit."""
+    sc = scenario("etr500y-passenger-car", irregularity=False)
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    full = integrate(system, compiled=compiled)
+
+    def stop(step):
+        if step >= 600:
+            raise KeyboardInterrupt
+
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    part = integrate(system, stop, compiled=compiled)
+    assert part.status == "interrupted" and "interrupted after" in part.message
+    n = part.steps_done
+    assert 600 <= n < system.n_steps
+    np.testing.assert_array_equal(part.q[:n], full.q[:n])
+    np.testing.assert_array_equal(part.P[:n], full.P[:n])

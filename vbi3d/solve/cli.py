@@ -39,8 +39,8 @@ def _run(args) -> int:
     else:
         print(format_summary(summary, result))
     if not result.success:
-        print(f"vbi3d: run stopped: {result.message}")
-        return 1
+        print(f"vbi3d: run stopped: {result.message}; the finished steps are in {out}")
+        return 130 if result.status == "interrupted" else 1
     return 0
 
 

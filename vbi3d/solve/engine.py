@@ -71,18 +71,28 @@ def _initial_state(system: CoupledSystem):
 
 
 def integrate(system: CoupledSystem, progress=None, *, compiled: bool = True) -> RawHistory:
-    """Run the time loop: the compiled kernel (default) or the reference NumPy loop."""
-    if compiled:
-        from vbi3d.solve import kernel
+    """Run the time loop: the compiled kernel (default) or the reference NumPy loop.
 
-        if kernel.AVAILABLE:
-            h = _start(system)
+    Ctrl-C does not lose the finished steps: the history comes back with status
+    ``"interrupted"`` and ``steps_done`` set.
+    """
+    from vbi3d.solve import kernel
+
+    h = _start(system)
+    try:
+        if compiled and kernel.AVAILABLE:
             h.status, h.message = kernel.run_compiled(system, h, progress)
             if h.status == "failed":
                 raise StepFailure(h.steps_done, float(system.time[min(h.steps_done,
                                   system.n_steps - 1)]), np.nan, h.message, h)
-            return h
-    return _integrate_numpy(system, progress)
+        else:
+            _integrate_numpy(system, h, progress)
+    except KeyboardInterrupt:
+        done = h.steps_done
+        h.status = "interrupted"
+        h.message = (f"interrupted after {done} of {system.n_steps} steps "
+                     f"(t = {system.time[done - 1]:.4f} s)")
+    return h
 
 
 def _start(system: CoupledSystem) -> RawHistory:
@@ -105,7 +115,7 @@ def _start(system: CoupledSystem) -> RawHistory:
     return h
 
 
-def _integrate_numpy(system: CoupledSystem, progress=None) -> RawHistory:
+def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> RawHistory:
     """The reference NumPy loop."""
     nm = system.newmark
     c0, c1, c2, c3, c4, c5 = nm.c
@@ -116,7 +126,6 @@ def _integrate_numpy(system: CoupledSystem, progress=None) -> RawHistory:
     two_zw = 2.0 * np.asarray(bridge.damping) * omega
     kb = omega**2 + c1 * two_zw + c0
 
-    h = _start(system)
     r_irr, rd_irr, ra_irr = system.irr
     vx = system.input_vx
     u = h.u[0].copy()

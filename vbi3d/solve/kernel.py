@@ -536,7 +536,7 @@ def _fill_unit(arrays, e, unit):
     arrays["u_flag"][e, 2] = bool(np.any(unit.Mrf != 0) or np.any(unit.Crf != 0))
 
 
-def run_compiled(system, history, progress=None, chunk: int = 2000):
+def run_compiled(system, history, progress=None, chunk: int = 500):
     """Fill ``history`` (a :class:`~vbi3d.solve.engine.RawHistory` with step 0 set) with the
     compiled loop. Returns (status, message)."""
     from vbi3d.solve.system import condense
