@@ -126,3 +126,24 @@ def test_interrupted_run_keeps_its_finished_steps(compiled):
     assert 600 <= n < system.n_steps
     np.testing.assert_array_equal(part.q[:n], full.q[:n])
     np.testing.assert_array_equal(part.P[:n], full.P[:n])
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_moving_load_run_of_a_model_train_keeps_vehicles_static(compiled):
+    """interaction = "moving-load" applies the static axle loads of a model train; its vehicles
+    are not integrated: they stay in their static state (no acceleration), and the result
+    carries no vehicle histories."""
+    sc = scenario("etr500y-passenger-car", irregularity=False).with_analysis(
+        interaction="moving-load")
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    h = integrate(system, compiled=compiled)
+    # static state from two solves of the same system: equal to round-off (1e-15 m), which
+    # Newmark turns into accelerations of order 1e-15 m x 4 / dt^2 = 4e-9 m/s2
+    assert np.abs(h.ua).max() < 1e-6
+    np.testing.assert_allclose(h.u[-1], h.u[0], atol=1e-12)
+    loads = -h.P[:, system.input_vertical]
+    np.testing.assert_allclose(loads, np.broadcast_to(loads[0], loads.shape), rtol=1e-12)
+    from vbi3d.solve.result import build_result
+
+    res = build_result(system, h, sc)
+    assert res.vehicles == {} and res.summary()["vehicles"] == {}

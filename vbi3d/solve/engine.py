@@ -151,7 +151,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
             hu = {}
             for k, unit in enumerate(system.units):
                 f, i = unit.dofs, unit.inputs
-                hu_k = unit.Kinv @ (unit.g_f + unit.Mff @ vm[f] + unit.Cff @ vc[f])
+                hu_k = unit.Kinv @ (unit.g_f + unit.Mff @ vm[f] + unit.Cff @ vc[f]) + unit.u_const
                 hu[k] = hu_k
                 Ph = unit.g_r + unit.Mrf @ vm[f] + unit.Crf @ vc[f] - unit.B @ hu_k
                 Hr, Hv, Ha = unit.H

@@ -521,7 +521,7 @@ def _contact_rail(model, c) -> str:
 def _fill_unit(arrays, e, unit):
     n, nr = unit.model.n_dofs, unit.model.n_rail
     Kinv = unit.Kinv
-    arrays["Kg"][e, :n] = Kinv @ unit.g_f
+    arrays["Kg"][e, :n] = Kinv @ unit.g_f + unit.u_const
     arrays["KM"][e, :n, :n] = Kinv @ unit.Mff
     arrays["KC"][e, :n, :n] = Kinv @ unit.Cff
     arrays["Gr"][e, :nr] = unit.g_r

@@ -234,8 +234,8 @@ def build_result(system, raw, scenario=None) -> Result:
 
     vehicles = {}
     for k, unit in enumerate(system.units):
-        if not unit.model.n_dofs:
-            continue
+        if not unit.model.n_dofs or system.analysis.interaction == "moving-load":
+            continue  # moving loads: the vehicles are not integrated
         run = system.runs[unit.run]
         key = f"{run.name}.{unit.model.name}#{k + 1}".replace("/", "_")
         disp, acc = {}, {}

@@ -136,6 +136,7 @@ class UnitBlock:
     g_f: np.ndarray = None
     g_r: np.ndarray = None
     static_forces: np.ndarray = None
+    u_const: np.ndarray = None  # added to h of eq. 1 (the static state in moving-load runs)
     open_mask: tuple = ()  # contacts currently open (lifted wheels)
     _cache: dict = field(default_factory=dict)
 
@@ -425,6 +426,8 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
             tuple(-A[n:, n:] for A in (K, C, M)),
             g_f=np.zeros(n), g_r=static if interaction == "moving-load" else g[n:],
             static_forces=static,
+            # a moving-load run does not integrate the vehicles: they keep their static state
+            u_const=model.static_displacement() if n else np.zeros(0),
         )
     else:
         Mff, Mfr, Mrf, Mrr = M[:n, :n], M[:n, n:], M[n:, :n], M[n:, n:]
@@ -436,6 +439,7 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
         S = (-Kinv @ Kfr, -Kinv @ Cfr, -Kinv @ Mfr)
         H = (-B @ S[0] - Krr, -B @ S[1] - Crr, -B @ S[2] - Mrr)
         values = dict(Kinv=Kinv, Mff=Mff, Cff=Cff, Mrf=Mrf, Crf=Crf, B=B, S=S, H=H,
+                      u_const=np.zeros(n),
                       g_f=g[:n], g_r=g[n:], static_forces=static)
     unit._cache[key] = values
     for name, value in values.items():
