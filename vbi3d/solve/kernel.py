@@ -109,28 +109,33 @@ def _rail_motion(w, psi_idx, psi, dpsi, ddpsi, psi_n, q1, in_vx, c0, c1, r0, rd0
 
 
 @_njit
+def _affine3(base, A, x0, x1, x2, use1, use2, out):
+    """out = base + A[0] x0 (+ A[1] x1) (+ A[2] x2): eqs. 1 and 2 of system.py for one unit,
+    skipping the rail-rate terms the unit does not feel."""
+    for a in range(out.shape[0]):
+        acc = base[a]
+        row = A[0, a]
+        for b in range(x0.shape[0]):
+            acc += row[b] * x0[b]
+        if use1:
+            row = A[1, a]
+            for b in range(x1.shape[0]):
+                acc += row[b] * x1[b]
+        if use2:
+            row = A[2, a]
+            for b in range(x2.shape[0]):
+                acc += row[b] * x2[b]
+        out[a] = acc
+
+
+@_njit
 def _rail_forces(nU, u_nr, r_off, u_flag, Hm, Ph, r, rd, ra, Pc):
     """P = P_h + H_r r + H_v r' + H_a r'' for every unit (eq. 2 of system.py)."""
     for e in range(nU):
-        o = r_off[e]
-        nr = u_nr[e]
-        fv, fa = u_flag[e, 0], u_flag[e, 1]
-        Hr, Hv, Ha = Hm[e, 0], Hm[e, 1], Hm[e, 2]
-        re, rde, rae = r[o:o + nr], rd[o:o + nr], ra[o:o + nr]
-        for a in range(nr):
-            acc = Ph[o + a]
-            row = Hr[a]
-            for b in range(nr):
-                acc += row[b] * re[b]
-            if fv:
-                row = Hv[a]
-                for b in range(nr):
-                    acc += row[b] * rde[b]
-            if fa:
-                row = Ha[a]
-                for b in range(nr):
-                    acc += row[b] * rae[b]
-            Pc[o + a] = acc
+        o, nr = r_off[e], u_nr[e]
+        sl = slice(o, o + nr)
+        _affine3(Ph[sl], Hm[e, :, :nr, :nr], r[sl], rd[sl], ra[sl], u_flag[e, 0], u_flag[e, 1],
+                 Pc[sl])
 
 
 @_njit
@@ -325,25 +330,11 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         _rail_motion(w, psi_idx, psi, dpsi, ddpsi, psi_n, q1, in_vx, c0, c1, r0, rd0, ra0,
                      r, rd, ra, True)
         _rail_forces(nU, u_nr, r_off, u_flag, Hm, Ph, r, rd, ra, Pc)
-        for e in range(nU):
+        for e in range(nU):  # the vehicles' new free DOFs, eq. 1
             n, nr, o, orr = u_n[e], u_nr[e], u_off[e], r_off[e]
-            fv, fa = u_flag[e, 0], u_flag[e, 1]
-            Sr, Sv, Sa = Sm[e, 0], Sm[e, 1], Sm[e, 2]
-            re, rde, rae = r[orr:orr + nr], rd[orr:orr + nr], ra[orr:orr + nr]
-            for a in range(n):
-                acc = hu[o + a]
-                row = Sr[a]
-                for b in range(nr):
-                    acc += row[b] * re[b]
-                if fv:
-                    row = Sv[a]
-                    for b in range(nr):
-                        acc += row[b] * rde[b]
-                if fa:
-                    row = Sa[a]
-                    for b in range(nr):
-                        acc += row[b] * rae[b]
-                u1[o + a] = acc
+            rs = slice(orr, orr + nr)
+            _affine3(hu[o:o + n], Sm[e, :, :n, :nr], r[rs], rd[rs], ra[rs], u_flag[e, 0],
+                     u_flag[e, 1], u1[o:o + n])
         for k in range(d):
             du = u1[k] - U[step - 1, k]
             ud1[k] = c1 * du - c4 * UD[step - 1, k] - c5 * UA[step - 1, k]
