@@ -5,6 +5,7 @@ Layout (every dataset carries a ``units`` attribute)::
     time                                   (n,)  s
     bridge/modal/q, qd, qa                 (n, m) modal coordinates and their rates
     bridge/modal/frequencies_hz, damping_ratio, types
+    bridge/shapes/<line>/x_m, z, y, rx    mode shapes (modes, stations) along each deck line
     bridge/sections/<name>/uz, uy, rx      (n,)  deck axis displacements [m, rad]
     bridge/sections/<name>/az, ay, arx     (n,)  accelerations [m/s2, rad/s2]
     vehicles/<unit>/displacement/<dof>     (n,)  [m or rad]
@@ -163,6 +164,8 @@ def _write_group(group, tree: dict, units: dict, prefix: str) -> None:
             import h5py
 
             ds = group.create_dataset(key, data=arr.astype(object), dtype=h5py.string_dtype())
+        elif arr.size >= 4096:  # time histories: byte-shuffled LZF, fast and lossless
+            ds = group.create_dataset(key, data=arr, compression="lzf", shuffle=True)
         else:
             ds = group.create_dataset(key, data=arr)
         ds.attrs["units"] = units.get(path, "1")
@@ -217,6 +220,17 @@ def build_result(system, raw, scenario=None) -> Result:
     }
     units.update({"bridge/modal/q": "kg^0.5 m", "bridge/modal/qd": "kg^0.5 m/s",
                   "bridge/modal/qa": "kg^0.5 m/s2", "bridge/modal/frequencies_hz": "Hz"})
+    # the shapes themselves, sampled along every line (ends and thirds of each segment), so a
+    # results file describes the deformed deck without the model that made it
+    shapes = {}
+    for line_name, line in bridge.lines.items():
+        xs = np.unique(np.concatenate([line.x0 + f * line.length for f in (0.0, 1 / 3, 2 / 3, 1.0)]))
+        shapes[line_name] = {"x_m": xs, **{q: line.evaluate(xs, q) for q in ("z", "y", "rx")}}
+        units[f"bridge/shapes/{line_name}/x_m"] = "m"
+        for q in ("z", "y"):
+            units[f"bridge/shapes/{line_name}/{q}"] = "m/(kg^0.5 m)"
+        units[f"bridge/shapes/{line_name}/rx"] = "rad/(kg^0.5 m)"
+    data["bridge"]["shapes"] = shapes
     axis = bridge.track()
     names = scenario.output.section_names if scenario else ()
     xs = scenario.output.sections if scenario else ()
