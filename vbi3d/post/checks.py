@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from vbi3d.post import comfort as _comfort
+from vbi3d.solve.result import car_bodies
 
 __all__ = [
     "COMFORT_LEVELS",
@@ -336,13 +337,10 @@ def deck_twist(result, *, speed_kmh: float | None = None, gauge: float = 1.435,
 
 # -- passenger comfort ------------------------------------------------------------------------
 def _bodies(result, comp: str) -> list[tuple[str, np.ndarray]]:
-    """(vehicle/dof, acceleration) for every car-body DOF ending in 'body.<comp>'."""
-    out = []
-    for unit, v in result.vehicles.items():
-        for dof, a in v.get("acceleration", {}).items():
-            if dof == f"body.{comp}" or dof.endswith(f".body.{comp}"):
-                out.append((f"{unit}/{dof}", np.asarray(a, dtype=float)))
-    return out
+    """(vehicle/body.comp, acceleration) of every car body (single cars and articulated groups,
+    see :func:`vbi3d.solve.result.car_bodies`)."""
+    return [(f"{name}.{comp}", acc[comp]) for name, acc in car_bodies(result.vehicles).items()
+            if comp in acc]
 
 
 def car_body_acceleration(result, *, level: str = "very good",
@@ -396,9 +394,8 @@ def mean_comfort(result, *, limit: float = 2.0) -> CheckRow | None:
     """
     fs = _fs(result)
     vals = []
-    for unit, v in result.vehicles.items():
-        acc = v.get("acceleration", {})
-        sig = {c: np.asarray(acc[f"body.{c}"], float) for c in "xyz" if f"body.{c}" in acc}
+    for unit, acc in car_bodies(result.vehicles).items():
+        sig = {c: acc[c] for c in "xyz" if c in acc}
         if "y" not in sig and "z" not in sig:
             continue
         try:

@@ -24,14 +24,30 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Result", "load"]
+__all__ = ["Result", "load", "car_bodies"]
 
 _ROT = ("roll", "pitch", "yaw", "rx", "ry", "rz")
+_CAR_BODY = re.compile(r"^(body\d*)\.(x|y|z|roll|pitch|yaw)$")
+
+
+def car_bodies(vehicles: dict) -> dict:
+    """Car-body accelerations of a result's vehicles: ``{"<unit>/<body>": {"z": a, "y": a, ...}}``.
+
+    A car body is a body named ``body`` (single cars) or ``body<N>`` (the N-th body of an
+    articulated group)."""
+    out: dict = {}
+    for unit, v in vehicles.items():
+        for dof, a in v.get("acceleration", {}).items():
+            m = _CAR_BODY.match(dof)
+            if m:
+                out.setdefault(f"{unit}/{m.group(1)}", {})[m.group(2)] = np.asarray(a, float)
+    return out
 
 
 def _dof_unit(name: str, rate: str = "") -> str:
@@ -100,18 +116,11 @@ class Result:
                 "max_abs_az_m_s2": float(np.max(np.abs(s["az"]), initial=0.0)),
                 "max_abs_ay_m_s2": float(np.max(np.abs(s["ay"]), initial=0.0)),
             }
-        for unit, v in self.vehicles.items():
-            acc = v["acceleration"]
-            row = {}
-            for comp in ("z", "y"):
-                key = f"body.{comp}"
-                names = [n for n in acc if n.endswith(key)]
-                if names:
-                    row[f"max_abs_body_a{comp}_m_s2"] = float(
-                        max(np.max(np.abs(acc[n]), initial=0.0) for n in names)
-                    )
+        for name, acc in car_bodies(self.vehicles).items():
+            row = {f"max_abs_body_a{c}_m_s2": float(np.max(np.abs(acc[c]), initial=0.0))
+                   for c in ("z", "y") if c in acc}
             if row:
-                out["vehicles"][unit] = row
+                out["vehicles"][name] = row
         c = self.data.get("contact", {})
         if "vertical" in c and c["vertical"].size:
             static = np.asarray(c["static_vertical"])
