@@ -165,9 +165,10 @@ def _rows(results: dict) -> list[dict]:
 def _body_max(result, comp: str):
     if result.attrs.get("interaction") == "moving-load":
         return None  # the vehicles are not integrated: their DOFs carry no response
-    values = [np.max(np.abs(a), initial=0.0)
-              for v in result.vehicles.values()
-              for dof, a in v.get("acceleration", {}).items() if dof == f"body.{comp}"]
+    from vbi3d.solve.result import car_bodies
+
+    values = [np.max(np.abs(acc[comp]), initial=0.0)
+              for acc in car_bodies(result.vehicles).values() if comp in acc]
     return max(values) if values else None
 
 

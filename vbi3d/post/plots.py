@@ -158,11 +158,12 @@ def plot_sections(result, path: str | Path) -> Path | None:
 
 def _body_dofs(result) -> dict:
     """``{dof: [(unit name, acceleration)]}`` for every car-body DOF (``body.z``, ...)."""
+    from vbi3d.solve.result import car_bodies
+
     out: dict = {}
-    for unit, v in result.data.get("vehicles", {}).items():
-        for dof, a in v.get("acceleration", {}).items():
-            if dof.startswith("body."):
-                out.setdefault(dof, []).append((unit, np.asarray(a)))
+    for name, acc in car_bodies(result.data.get("vehicles", {})).items():
+        for comp, a in acc.items():
+            out.setdefault(f"body.{comp}", []).append((name, a))
     order = ("body.z", "body.y", "body.roll", "body.pitch", "body.yaw")
     return {d: out[d] for d in sorted(out, key=lambda d: (order.index(d) if d in order else 9, d))}
 
