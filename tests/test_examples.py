@@ -1,0 +1,110 @@
+"""The seed-study examples (examples/lagoscuro, ktx_girder, ice3_spans, double_track_meeting):
+every scenario parses, its bridge has the seed's frequencies, and one cheap physics check each."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vbi3d.scenario import Scenario
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+SCENARIOS = sorted(
+    p for d in ("lagoscuro", "ktx_girder", "ice3_spans", "double_track_meeting")
+    for p in (EXAMPLES / d).glob("*.toml")
+)
+
+
+def _module(path: Path):
+    spec = importlib.util.spec_from_file_location(path.stem + "_" + path.parent.name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_every_example_has_a_scenario():
+    names = {p.parent.name for p in SCENARIOS}
+    assert names == {"lagoscuro", "ktx_girder", "ice3_spans", "double_track_meeting"}
+    assert len([p for p in SCENARIOS if p.parent.name == "ice3_spans"]) == 5
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_example_parses(path):
+    sc = Scenario.from_file(path)
+    assert sc.bridge.n_modes > 0 and len(sc.runs) >= 1
+
+
+# -- Lagoscuro (seed 003) ------------------------------------------------------------------
+LAGOSCURO = EXAMPLES / "lagoscuro" / "lagoscuro.toml"
+
+
+def test_lagoscuro_modes_are_the_seeds():
+    sc = Scenario.from_file(LAGOSCURO)     # includes the mass check (tolerance 1 %)
+    np.testing.assert_array_equal(sc.bridge.frequencies, [2.143, 3.857, 4.307, 4.700])
+    assert list(sc.bridge.types) == ["lateral", "vertical", "torsional", "lateral"]
+
+
+def test_lagoscuro_mode_file_is_what_make_modes_writes(tmp_path):
+    mod = _module(EXAMPLES / "lagoscuro" / "make_modes.py")
+    mod.write(tmp_path / "m.csv")
+    assert (tmp_path / "m.csv").read_text() == (EXAMPLES / "lagoscuro" / "lagoscuro_modes.csv").read_text()
+
+
+def test_lagoscuro_critical_speed_near_362_kmh(tmp_path):
+    """Coarse moving-load sweep of the ETR500Y: the envelope peaks near l0 f = 362 km/h."""
+    mod = _module(EXAMPLES / "lagoscuro" / "run_study.py")
+    from vbi3d.post.sweep import sweep
+
+    speeds = [345.0, 360.0, 375.0]
+    env = sweep(mod.variant("etr500y_moving_load"), speeds, folder=tmp_path / "s", workers=1)
+    v = mod.critical_speed(env["speed_kmh"], env["mid.max_down_uz_m"])
+    assert abs(v - 362.4) < 0.03 * 362.4
+
+
+# -- KTX girder (seed 004) ------------------------------------------------------------------
+def test_ktx_girder_periods_and_rayleigh():
+    from vbi3d.config import load_toml
+
+    path = EXAMPLES / "ktx_girder" / "ktx_girder.toml"
+    data = load_toml(path)
+    data["analysis"]["dimension"] = "3d"     # the file runs 2D, which keeps the vertical modes only
+    sc = Scenario.from_dict(data, source=str(path))
+    f = np.asarray(sc.bridge.frequencies)
+    assert abs(1 / f[0] - 0.654) < 0.01 * 0.654             # T1 within 1 %
+    assert abs(1 / f[0] - 0.65403) < 1e-3 * 0.65403          # in fact within 0.1 %
+    assert abs(1 / f[1] - 0.16469) < 0.01 * 0.16469          # T2 (2nd vertical) within 1 %
+    assert abs(1 / f[2] - 0.15062) < 0.005 * 0.15062         # T3 (1st lateral)
+    assert list(sc.bridge.types[:3]) == ["vertical", "vertical", "lateral"]
+    # Rayleigh with 5 % at T1 and T2 (seed: a0 = 0.76744 1/s, a1 = 0.0020939 s)
+    w = 2 * np.pi * f[0]
+    a0, a1 = 0.76744, 0.0020939
+    assert abs(sc.bridge.damping[0] - (a0 / (2 * w) + a1 * w / 2)) < 1e-4
+
+
+# -- ICE-3 spans (seed 001) -----------------------------------------------------------------
+def test_ice3_spans_f1_from_the_section_data():
+    mod = _module(EXAMPLES / "ice3_spans" / "make_scenarios.py")
+    for L in mod.SPANS:
+        sc = Scenario.from_file(EXAMPLES / "ice3_spans" / f"ice3_{L:g}m.toml")
+        s = sc.data["bridge"]["beam"]["section"]
+        f1 = math.pi / (2 * L**2) * math.sqrt(s["E_Pa"] * s["Iy_m4"] / s["mass_kg_per_m"])
+        vert = [fr for fr, t in zip(sc.bridge.frequencies, sc.bridge.types) if t == "vertical"]
+        assert abs(vert[0] - f1) < 1e-3 * f1, (L, vert[0], f1)
+        assert abs(f1 - mod.section(L)["_f1"]) < 1e-5 * f1   # the files are what the script writes
+        assert sc.data["bridge"]["beam"]["spans_m"] == [L]
+
+
+# -- double track ---------------------------------------------------------------------------
+def test_double_track_trains_meet_at_mid_span():
+    sc = Scenario.from_file(EXAMPLES / "double_track_meeting" / "meeting.toml")
+    assert len(sc.runs) == 2
+    t = {tr["name"]: tr for tr in sc.data["track"]}
+    assert t["T1"]["eccentricity_m"] == -t["T2"]["eccentricity_m"] == 2.5
+    trains = sc.data["train"]
+    assert {tr["direction"] for tr in trains} == {1, -1}
+    assert trains[0]["speed_kmh"] == trains[1]["speed_kmh"]
+    assert all(tr.get("entry_time_s", 0.0) == 0.0 for tr in trains)
