@@ -19,3 +19,25 @@ def test_car_bodies_of_single_and_articulated_units():
     assert summary["vehicles"]["t.car#1/body"] == {"max_abs_body_az_m_s2": 0.3,
                                                    "max_abs_body_ay_m_s2": 0.15}
     assert summary["vehicles"]["t.group#2/body1"]["max_abs_body_az_m_s2"] == 0.6
+
+
+def test_scenario_variations_follow_in_its_data():
+    """with_speed / with_analysis change the scenario and its data alike, so a copy re-read from
+    the data (what a sweep worker does) is the same scenario."""
+    from vbi3d.scenario import Scenario
+
+    d = {
+        "bridge": {"n_modes": 6, "beam": {"spans_m": [20.0], "elements_per_span": 6, "section": {
+            "E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 5.0, "Iy_m4": 2.0, "Iz_m4": 10.0,
+            "J_m4": 4.0, "mass_kg_per_m": 1.5e4, "polar_mass_kgm2_per_m": 1.0e5}}},
+        "train": [{"model": "etr500y-passenger-car", "speed_kmh": 100.0}],
+    }
+    sc = Scenario.from_dict(d).with_speed(250.0).with_analysis(interaction="moving-load",
+                                                               dimension="2d", dt=2e-3)
+    again = Scenario.from_dict(sc.data)
+    assert again.runs[0].speed == sc.runs[0].speed == 250.0 / 3.6
+    assert again.analysis == sc.analysis
+    assert sc.analysis.interaction == "moving-load" and sc.analysis.dt == 2e-3
+    assert set(sc.bridge.types) == {"vertical"}  # 2d: the vertical modes only
+    assert sc.runs[0].train.dimension == "2d"
+    assert d["train"][0]["speed_kmh"] == 100.0  # the original dict is untouched

@@ -72,22 +72,54 @@ class Scenario:
 
     # -- variations --------------------------------------------------------------------------
     def with_speed(self, speed_kmh: float, train: int | None = None) -> Scenario:
-        """The same scenario with every train (or train number ``train``) at ``speed_kmh``."""
+        """The same scenario with every train (or train number ``train``) at ``speed_kmh``.
+
+        The scenario's ``data`` follows, so a copy re-read from it (a sweep worker) is the same."""
         runs = tuple(
             replace(r, speed=kmh_to_ms(speed_kmh)) if train in (None, i) else r
             for i, r in enumerate(self.runs)
         )
-        return replace(self, runs=runs)
+        data = copy.deepcopy(self.data)
+        trains = data.get("train", [])
+        for i, t in enumerate(trains if isinstance(trains, list) else [trains]):
+            if train in (None, i):
+                t["speed_kmh"] = float(speed_kmh)
+        return replace(self, runs=runs, data=data)
 
     def with_analysis(self, **changes) -> Scenario:
-        return replace(self, analysis=replace(self.analysis, **changes))
+        """The same scenario with other ``[analysis]`` options (attribute names of
+        :class:`~vbi3d.solve.system.Analysis`, e.g. ``interaction="moving-load"``).
+
+        The scenario is read again from its updated ``data`` (with the bridge already solved),
+        because some options change what is built: ``dimension = "2d"`` keeps the vertical modes
+        and builds the vehicles' vertical-plane models."""
+        unknown = set(changes) - set(_ANALYSIS_KEYS)
+        if unknown:
+            raise TypeError(f"unknown analysis option(s): {', '.join(sorted(unknown))}")
+        if not self.data:
+            if "dimension" in changes:
+                raise ValueError("a scenario not read from a file or dict cannot change dimension")
+            return replace(self, analysis=replace(self.analysis, **changes))
+        data = copy.deepcopy(self.data)
+        table = data.setdefault("analysis", {})
+        for attr, value in changes.items():
+            if value is None:
+                table.pop(_ANALYSIS_KEYS[attr], None)
+            else:
+                table[_ANALYSIS_KEYS[attr]] = value
+        bridge = self.bridge if self.analysis.dimension == "3d" else None
+        sc = Scenario.from_dict(data, self.source, bridge=bridge)
+        speeds = {i: r.speed for i, r in enumerate(self.runs)}
+        runs = tuple(replace(r, speed=speeds.get(i, r.speed)) for i, r in enumerate(sc.runs))
+        return replace(sc, runs=runs)
 
 
-ANALYSIS_KEYS = {
-    # key: (attribute, kind, options)
-    "interaction": ("interaction", "choice", ("vbi", "moving-load")),
-    "dimension": ("dimension", "choice", ("3d", "2d")),
-    "coupling": ("coupling", "choice", ("iterative", "direct")),
+# Analysis attribute -> its key in the [analysis] table
+_ANALYSIS_KEYS = {
+    "interaction": "interaction", "dimension": "dimension", "dt": "dt_s",
+    "free_vibration": "free_vibration_s", "approach": "approach_m", "beta": "newmark_beta",
+    "gamma": "newmark_gamma", "coupling": "coupling", "tolerance": "tolerance",
+    "max_iterations": "max_iterations", "steps_per_period": "steps_per_period",
 }
 
 
