@@ -92,7 +92,8 @@ def test_ice3_spans_f1_from_the_section_data():
         sc = Scenario.from_file(EXAMPLES / "ice3_spans" / f"ice3_{L:g}m.toml")
         s = sc.data["bridge"]["beam"]["section"]
         f1 = math.pi / (2 * L**2) * math.sqrt(s["E_Pa"] * s["Iy_m4"] / s["mass_kg_per_m"])
-        vert = [fr for fr, t in zip(sc.bridge.frequencies, sc.bridge.types) if t == "vertical"]
+        vert = [fr for fr, t in zip(sc.bridge.frequencies, sc.bridge.types, strict=True)
+                if t == "vertical"]
         assert abs(vert[0] - f1) < 1e-3 * f1, (L, vert[0], f1)
         assert abs(f1 - mod.section(L)["_f1"]) < 1e-5 * f1   # the files are what the script writes
         assert sc.data["bridge"]["beam"]["spans_m"] == [L]

@@ -188,7 +188,8 @@ def _tracks(root: Table, bridge, x0: float, x1: float) -> list[TrackSetup]:
         line = t.str("line", name if name in bridge.lines else None)
         try:
             line_obj = bridge.track(t.float("eccentricity_m", 0.0), t.float("height_m", 0.0),
-                                    line=line)
+                                    line=line,
+                                    rail_length=t.float("rail_length_m", 0.0, nonnegative=True))
         except KeyError as exc:
             raise t.error("line", str(exc.args[0])) from None
         own = t.table("irregularity", None)

@@ -59,7 +59,7 @@ def main(argv=None) -> dict:
         import matplotlib.pyplot as plt
 
         fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.0), dpi=100)
-        for ax, (col, label, scale) in zip(axes, [QUANTITIES[0], QUANTITIES[2], QUANTITIES[3]]):
+        for ax, (col, label, scale) in zip(axes, [QUANTITIES[0], QUANTITIES[2], QUANTITIES[3]], strict=True):
             for name, env in envs.items():
                 ax.plot(env["speed_kmh"], env[col] * scale, "o-", ms=4, label=name)
             ax.set_xlabel("speed [km/h]")

@@ -14,8 +14,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from vbi3d.post.sweep import parse_values, sweep
 from vbi3d.scenario import Scenario
 
@@ -38,7 +36,7 @@ def main(argv=None) -> dict:
     for L in map(int, args.spans.split(",")):
         path = HERE / f"ice3_{L}m.toml"
         sc = Scenario.from_file(path)
-        vert = [f for f, t in zip(sc.bridge.frequencies, sc.bridge.types) if t == "vertical"]
+        vert = [f for f, t in zip(sc.bridge.frequencies, sc.bridge.types, strict=True) if t == "vertical"]
         f1 = float(vert[0])
         env = sweep(sc, speeds, folder=HERE / "study" / f"{L}m", workers=args.workers, force=True)
         pk = env.peak("mid.max_down_uz_m")

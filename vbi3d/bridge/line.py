@@ -102,6 +102,51 @@ class ModeLine:
         """The same line restricted to the given mode indices."""
         return ModeLine(self.x0, self.length, {q: c[modes] for q, c in self.coef.items()})
 
+    def smoothed(self, length: float, *, step: float | None = None) -> ModeLine:
+        """The shapes as seen at rail level through a rail on an elastic foundation.
+
+        A rail of characteristic length L = 1/beta = (4 E I_rail / k_f)^(1/4) [m] resting on
+        supports that move with the deck follows them through the influence line of a beam on
+        an elastic foundation,
+
+            w_rail(x) = integral K(x - s) w_deck(s) ds,
+            K(u) = (beta / 2) exp(-beta |u|) (cos beta u + sin beta |u|),   integral K = 1,
+
+        and, reciprocally, spreads a wheel force over the deck with the same K.  Smoothing the
+        mode shapes so removes the kinks a rigid wheel would otherwise meet where the deck's
+        slope jumps (abutments, joints of simply supported spans), which with stiff Hertz
+        contacts make the wheels chatter.  Linear shapes are unchanged (K is symmetric with unit
+        integral); the smoothed line extends ~6 L onto the approach and exit.
+
+        Parameters
+        ----------
+        length : float
+            Characteristic length of the rail on its supports [m], typically 0.7-1.0 m.
+        step : float, optional
+            Spacing of the new segments [m]; default L / 8, at most a quarter of the shortest
+            segment.
+        """
+        if not length > 0:
+            raise ValueError(f"rail characteristic length must be positive, got {length}")
+        from scipy.signal import fftconvolve
+
+        beta = 1.0 / length
+        h = step or min(length / 8.0, 0.25 * float(self.length.min()))
+        reach = 6.0 * length  # exp(-6) = 0.25 %: the kernel's tail beyond is negligible
+        n_k = int(np.ceil(reach / h))
+        u = np.arange(-n_k, n_k + 1) * h
+        kernel = 0.5 * beta * np.exp(-beta * np.abs(u)) * (np.cos(beta * u)
+                                                            + np.sin(beta * np.abs(u)))
+        kernel *= 1.0 / (kernel.sum() * h)  # exact unit integral on the grid
+        x = np.arange(self.x_start - reach, self.x_end + reach + 0.5 * h, h)
+        coef = {}
+        for q in QUANTITIES:
+            f = self.evaluate(x, q)  # (n_modes, nx), zero off the line
+            g = fftconvolve(f, kernel[None, :] * h, mode="same", axes=1)
+            dg = np.gradient(g, h, axis=1)
+            coef[q] = hermite_coefficients(g[:, :-1], dg[:, :-1], g[:, 1:], dg[:, 1:], h)
+        return ModeLine(x[:-1], np.full(len(x) - 1, h), coef)
+
 
 def _polyval(coef, length, seg, xi, derivative):
     c = coef[:, np.maximum(seg, 0), :]  # (n_modes, nx, 4)

@@ -134,15 +134,22 @@ class ModalBridge:
             nodal_shapes=None if self.nodal_shapes is None else self.nodal_shapes[:, idx],
         )
 
-    def track(self, eccentricity: float = 0.0, height: float = 0.0, *, line: str | None = None):
-        """A :class:`~vbi3d.bridge.track.TrackLine` on this bridge (e, h in m)."""
+    def track(self, eccentricity: float = 0.0, height: float = 0.0, *, line: str | None = None,
+              rail_length: float = 0.0):
+        """A :class:`~vbi3d.bridge.track.TrackLine` on this bridge (e, h in m).
+
+        ``rail_length`` > 0 [m]: the characteristic length of the rail on its supports; the
+        shapes are then seen through the rail (:meth:`~vbi3d.bridge.line.ModeLine.smoothed`)."""
         from vbi3d.bridge.track import TrackLine
 
         if line is None:
             line = AXIS if AXIS in self.lines else next(iter(self.lines))
         if line not in self.lines:
             raise KeyError(f"no line {line!r} on this bridge (lines: {', '.join(self.lines)})")
-        return TrackLine(self.lines[line], eccentricity, height, name=line)
+        shapes = self.lines[line]
+        if rail_length > 0:
+            shapes = shapes.smoothed(rail_length)
+        return TrackLine(shapes, eccentricity, height, name=line)
 
     def table(self) -> list[dict]:
         """One row per mode: number, frequency, type, damping and participation."""
