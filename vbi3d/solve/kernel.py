@@ -4,12 +4,20 @@ The reference loop in ``engine.py`` is the readable statement of the algorithm; 
 its fast twin, and the tests hold the two to the same answers.  Everything the loop needs is
 packed once into flat, padded arrays (:func:`pack`); the loop itself allocates nothing per step.
 
-Two things keep a step cheap:
+What keeps a step cheap:
 
 * each rail input only sees the modes that are non-zero on its element (on a viaduct of simply
   supported spans a mode lives on one span), found once per track segment;
+* the rail inputs of one axle (left/right, vertical/lateral) share their position, so the
+  segment is found once per *axle* ("point"), by walking from the previous step's segment, and
+  inputs with the same rail-level shape (the two lateral inputs of an axle) share one shape
+  *row*: rail motion and modal forces are evaluated per row, not per input;
 * vehicles enter only through their condensed step matrices (eqs. 1-2 of ``system.py``), so an
-  iteration of the wheel-rail loop is a few small matrix-vector products per unit.
+  iteration of the wheel-rail loop is a few small matrix-vector products per unit;
+* identical units (same model, same contact state) share one set of step matrices (a *table*
+  entry), so 20 cars of one kind touch the memory of one; the matrices that are sparse by
+  construction (M_ff diagonal for rigid bodies at their CG, C_ff, B = c0 M_rf + c1 C_rf + K_rf)
+  are stored as padded CSR rows, so the unit history costs one dense product (K_hat^-1).
 
 The loop runs in chunks and returns to Python when a one-sided contact opens or closes (the unit
 is condensed again with its new contact set and the step redone), when a step fails to
@@ -39,120 +47,187 @@ def _njit(fn):
 
 
 @_njit
-def _locate(x0, length, nseg, x):
-    """Segment of x on a line (binary search), and its local coordinate; -1 if off the line."""
-    if x < x0[0] - 1e-12 or x > x0[nseg - 1] + length[nseg - 1] + 1e-12:
+def _locate(t_x0, t_len, k, nseg, x, s):
+    """Segment of x on line k and its local coordinate; (-1, 0) if off the line.
+
+    The segment is the last one with x0 <= x (as a binary search would give), found by walking
+    from s, the segment of the previous step (the wheel moved by v dt, a fraction of a
+    segment); s < 0 (first step, or off the line before) starts a binary search instead."""
+    if x < t_x0[k, 0] - 1e-12 or x > t_x0[k, nseg - 1] + t_len[k, nseg - 1] + 1e-12:
         return -1, 0.0
-    lo, hi = 0, nseg - 1  # the last segment with x0 <= x
-    while lo < hi:
-        mid = (lo + hi + 1) // 2
-        if x0[mid] <= x:
-            lo = mid
-        else:
-            hi = mid - 1
-    xi = (x - x0[lo]) / length[lo]
+    if s < 0:
+        lo, hi = 0, nseg - 1
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            if t_x0[k, mid] <= x:
+                lo = mid
+            else:
+                hi = mid - 1
+        s = lo
+    else:
+        while s + 1 < nseg and t_x0[k, s + 1] <= x:
+            s += 1
+        while s > 0 and t_x0[k, s] > x:
+            s -= 1
+    xi = (x - t_x0[k, s]) / t_len[k, s]
     if xi > 1.0 + 1e-12:
         return -1, 0.0
-    return lo, min(max(xi, 0.0), 1.0)
+    return s, min(max(xi, 0.0), 1.0)
 
 
 @_njit
-def _shapes(x_row, t_x0, t_len, t_nseg, t_act, t_nact, in_track, in_class, k_coef,
-            psi_idx, psi, dpsi, ddpsi, psi_n, derivatives):
-    """Sparse rail-input shapes at positions x_row: for input i, psi_n[i] modes psi_idx[i, :].
+def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_row0, p_nrow,
+            row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives):
+    """Sparse rail-level shapes at the points' positions: point p sees the p_n[p] modes
+    p_idx[p, :]; row w of it (one input class) has the values psi[w, :] (and derivatives).
 
     ``k_coef[c, s, a]`` holds the cubic of the a-th active mode of segment s for input class c
     (track, direction, lateral position and sign: the rail-level shape s_i psi_i)."""
-    w = x_row.shape[0]
-    for i in range(w):
-        k = in_track[i]
-        s, xi = _locate(t_x0[k], t_len[k], t_nseg[k], x_row[i])
+    for p in range(p_col.shape[0]):
+        k = p_track[p]
+        s, xi = _locate(t_x0, t_len, k, t_nseg[k], x_row[p_col[p]], p_seg[p])
+        p_seg[p] = s
         if s < 0:
-            psi_n[i] = 0
+            p_n[p] = 0
             continue
-        L = t_len[k, s]
         na = t_nact[k, s]
-        psi_n[i] = na
-        cf = k_coef[in_class[i], s]
+        p_n[p] = na
         for a in range(na):
-            c0, c1, c2, c3 = cf[a, 0], cf[a, 1], cf[a, 2], cf[a, 3]
-            psi_idx[i, a] = t_act[k, s, a]
-            psi[i, a] = c0 + xi * (c1 + xi * (c2 + xi * c3))
-            if derivatives:
-                dpsi[i, a] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) / L
-                ddpsi[i, a] = (2.0 * c2 + 6.0 * xi * c3) / (L * L)
+            p_idx[p, a] = t_act[k, s, a]
+        inv_l = 1.0 / t_len[k, s]
+        for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
+            c = row_class[w]
+            for a in range(na):
+                c0, c1 = k_coef[c, s, a, 0], k_coef[c, s, a, 1]
+                c2, c3 = k_coef[c, s, a, 2], k_coef[c, s, a, 3]
+                psi[w, a] = c0 + xi * (c1 + xi * (c2 + xi * c3))
+                if derivatives:
+                    dpsi[w, a] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) * inv_l
+                    ddpsi[w, a] = (2.0 * c2 + 6.0 * xi * c3) * (inv_l * inv_l)
 
 
 @_njit
-def _dot_sparse(idx, val, n, vec):
-    s = 0.0
-    for a in range(n):
-        s += val[a] * vec[idx[a]]
-    return s
+def _row_dots(p_n, p_idx, p_row0, p_nrow, A, vec, out):
+    """out[w] = A[w, :] . vec[active modes of w's point], for every row w."""
+    for p in range(p_n.shape[0]):
+        na = p_n[p]
+        for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
+            s = 0.0
+            for a in range(na):
+                s += A[w, a] * vec[p_idx[p, a]]
+            out[w] = s
 
 
 @_njit
-def _rail_motion(w, psi_idx, psi, dpsi, ddpsi, psi_n, q1, in_vx, c0, c1, r0, rd0, ra0,
-                 r, rd, ra, derivatives):
+def _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
+                 r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives):
     """Rail displacement, velocity and acceleration under every input for modal coordinates
     q1 (eq. 3 of system.py and its time derivatives, convective terms included)."""
-    for i in range(w):
-        n_i = psi_n[i]
-        s0 = _dot_sparse(psi_idx[i], psi[i], n_i, q1)
-        r[i] = s0 + r0[i]
+    _row_dots(p_n, p_idx, p_row0, p_nrow, psi, q1, s0)
+    if derivatives:
+        _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, q1, s1)
+        _row_dots(p_n, p_idx, p_row0, p_nrow, ddpsi, q1, s2)
+    for i in range(in_row.shape[0]):
+        w = in_row[i]
+        r[i] = s0[w] + r0[i]
         if derivatives:
-            s1 = _dot_sparse(psi_idx[i], dpsi[i], n_i, q1)
-            s2 = _dot_sparse(psi_idx[i], ddpsi[i], n_i, q1)
             vx = in_vx[i]
-            rd[i] = c1 * s0 + vx * s1 + rd0[i]
-            ra[i] = c0 * s0 + 2.0 * c1 * vx * s1 + vx * vx * s2 + ra0[i]
+            rd[i] = c1 * s0[w] + vx * s1[w] + rd0[i]
+            ra[i] = c0 * s0[w] + 2.0 * c1 * vx * s1[w] + vx * vx * s2[w] + ra0[i]
 
 
 @_njit
-def _affine3(base, A, x0, x1, x2, use1, use2, out):
-    """out = base + A[0] x0 (+ A[1] x1) (+ A[2] x2): eqs. 1 and 2 of system.py for one unit,
-    skipping the rail-rate terms the unit does not feel."""
-    for a in range(out.shape[0]):
-        acc = base[a]
-        row = A[0, a]
-        for b in range(x0.shape[0]):
-            acc += row[b] * x0[b]
-        if use1:
-            row = A[1, a]
-            for b in range(x1.shape[0]):
-                acc += row[b] * x1[b]
-        if use2:
-            row = A[2, a]
-            for b in range(x2.shape[0]):
-                acc += row[b] * x2[b]
-        out[a] = acc
-
-
-@_njit
-def _rail_forces(nU, u_nr, r_off, u_flag, Hm, Ph, r, rd, ra, Pc):
-    """P = P_h + H_r r + H_v r' + H_a r'' for every unit (eq. 2 of system.py)."""
-    for e in range(nU):
-        o, nr = r_off[e], u_nr[e]
-        sl = slice(o, o + nr)
-        _affine3(Ph[sl], Hm[e, :, :nr, :nr], r[sl], rd[sl], ra[sl], u_flag[e, 0], u_flag[e, 1],
-                 Pc[sl])
-
-
-@_njit
-def _modal_forces(w, psi_idx, psi, psi_n, Pc, Qf):
+def _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf):
+    """Qf = sum_i s_i psi_i P_i, summed per row first (inputs of one row share psi)."""
+    Prow[:] = 0.0
+    for i in range(in_row.shape[0]):
+        Prow[in_row[i]] += Pc[i]
     Qf[:] = 0.0
-    for i in range(w):
-        p = Pc[i]
-        for a in range(psi_n[i]):
-            Qf[psi_idx[i, a]] += psi[i, a] * p
+    for p in range(p_n.shape[0]):
+        r0, r1 = p_row0[p], p_row0[p] + p_nrow[p]
+        for a in range(p_n[p]):
+            acc = 0.0
+            for w in range(r0, r1):
+                acc += psi[w, a] * Prow[w]
+            Qf[p_idx[p, a]] += acc
+
+
+@_njit
+def _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc):
+    """P = P_h + H_r r (+ H_v r') (+ H_a r'') for every unit (eq. 2 of system.py)."""
+    for e in range(u_tab.shape[0]):
+        t, o, nr = u_tab[e], r_off[e], u_nr[e]
+        f1, f2 = m_flag[t, 0], m_flag[t, 1]
+        for a in range(nr):
+            acc = Ph[o + a]
+            for b in range(nr):
+                acc += Hm[t, 0, a, b] * r[o + b]
+            if f1:
+                for b in range(nr):
+                    acc += Hm[t, 1, a, b] * rd[o + b]
+            if f2:
+                for b in range(nr):
+                    acc += Hm[t, 2, a, b] * ra[o + b]
+            Pc[o + a] = acc
+
+
+@_njit
+def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
+                    ph_nnz, ph_col, ph_val, vm, vc, z, wv, hu, Ph):
+    """The step's history terms of every unit: hu = K_hat^-1 (g + M vm + C vc) + u_const (M, C
+    as sparse rows, K_hat^-1 dense: one dense product) and Ph = g_r + M_rf vm + C_rf vc - B hu
+    (sparse rows over the unit's [vm, vc, hu], held in z)."""
+    nmax = Kinv.shape[1]
+    for e in range(u_tab.shape[0]):
+        t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
+        for a in range(n):
+            z[a] = vm[o + a]
+            z[nmax + a] = vc[o + a]
+        for a in range(n):
+            acc = Gf[t, a]
+            for k in range(w_nnz[t, a]):
+                acc += w_val[t, a, k] * z[w_col[t, a, k]]
+            wv[a] = acc
+        for a in range(n):
+            acc = Uc[t, a]
+            for b in range(n):
+                acc += Kinv[t, a, b] * wv[b]
+            hu[o + a] = acc
+            z[2 * nmax + a] = acc
+        for a in range(nr):
+            acc = Gr[t, a]
+            for k in range(ph_nnz[t, a]):
+                acc += ph_val[t, a, k] * z[ph_col[t, a, k]]
+            Ph[orr + a] = acc
+
+
+@_njit
+def _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1):
+    """The vehicles' new free DOFs u = h + S_r r (+ S_v r') (+ S_a r''), eq. 1."""
+    for e in range(u_tab.shape[0]):
+        t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
+        f1, f2 = m_flag[t, 0], m_flag[t, 1]
+        for a in range(n):
+            acc = hu[o + a]
+            for b in range(nr):
+                acc += Sm[t, 0, a, b] * r[orr + b]
+            if f1:
+                for b in range(nr):
+                    acc += Sm[t, 1, a, b] * rd[orr + b]
+            if f2:
+                for b in range(nr):
+                    acc += Sm[t, 2, a, b] * ra[orr + b]
+            u1[o + a] = acc
 
 
 @_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             kb, two_zw,
-            t_x0, t_len, t_nseg, t_act, t_nact, in_class, k_coef,
-            in_track, in_vx, X, R_irr, RD_irr, RA_irr,
-            u_n, u_nr, u_off, r_off, u_flag, Kg, KM, KC, Gr, Mrf, Crf, Bm, Sm, Hm,
+            t_x0, t_len, t_nseg, t_act, t_nact, k_coef,
+            p_col, p_track, p_row0, p_nrow, row_class, in_row,
+            in_vx, X, R_irr, RD_irr, RA_irr,
+            u_tab, u_n, u_nr, u_off, r_off,
+            m_flag, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, Sm, Hm,
             c_unit, c_nnz, c_col, c_val, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
             want_open):
@@ -160,14 +235,22 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     dt = c2 / c0
     m = kb.shape[0]
     w = X.shape[1]
-    nU = u_n.shape[0]
+    nP = p_col.shape[0]
+    nW = row_class.shape[0]
+    nU = u_tab.shape[0]
     amax = t_act.shape[2]
+    nmax = Kinv.shape[1]
     d = U.shape[1]
-    psi_idx = np.zeros((w, amax), dtype=np.int64)
-    psi = np.zeros((w, amax))
-    dpsi = np.zeros((w, amax))
-    ddpsi = np.zeros((w, amax))
-    psi_n = np.zeros(w, dtype=np.int64)
+    p_seg = np.full(nP, -1, dtype=np.int64)  # segment of each point at the previous step
+    p_idx = np.zeros((nP, amax), dtype=np.int64)
+    p_n = np.zeros(nP, dtype=np.int64)
+    psi = np.zeros((nW, amax))
+    dpsi = np.zeros((nW, amax))
+    ddpsi = np.zeros((nW, amax))
+    s0 = np.zeros(nW)
+    s1 = np.zeros(nW)
+    s2 = np.zeros(nW)
+    Prow = np.zeros(nW)
     bm = np.empty(m)
     bc = np.empty(m)
     hist_b = np.empty(m)
@@ -191,6 +274,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     u1 = np.empty(d)
     ud1 = np.empty(d)
     ua1 = np.empty(d)
+    z = np.zeros(3 * nmax)  # one unit's [vm, vc, hu]: the columns of its CSR rows
+    wv = np.empty(nmax)
     A = np.empty((m, m))
     G = np.empty((w, m))
     Psi = np.empty((w, m))
@@ -199,8 +284,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     rhs = np.empty(m)
 
     for step in range(start, stop):
-        _shapes(X[step], t_x0, t_len, t_nseg, t_act, t_nact, in_track, in_class, k_coef,
-                psi_idx, psi, dpsi, ddpsi, psi_n, derivatives)
+        _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_row0,
+                p_nrow, row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives)
         for j in range(m):
             q, qd, qa = Q[step - 1, j], QD[step - 1, j], QA[step - 1, j]
             bm[j] = c0 * q + c2 * qd + c3 * qa
@@ -209,39 +294,20 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             q1[j] = q + dt * qd + 0.5 * dt * dt * qa  # predictor
         for i in range(w):
             r0[i] = R_irr[step, i]
-            if derivatives:
-                n_i = psi_n[i]
-                pb = _dot_sparse(psi_idx[i], psi[i], n_i, bm)
-                pc = _dot_sparse(psi_idx[i], psi[i], n_i, bc)
-                dc = _dot_sparse(psi_idx[i], dpsi[i], n_i, bc)
-                rd0[i] = -pc + RD_irr[step, i]
-                ra0[i] = -pb - 2.0 * in_vx[i] * dc + RA_irr[step, i]
+        if derivatives:  # rail velocity and acceleration at q = 0 (history and convection)
+            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bm, s0)
+            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bc, s1)
+            _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, bc, s2)
+            for i in range(w):
+                wr = in_row[i]
+                rd0[i] = -s1[wr] + RD_irr[step, i]
+                ra0[i] = -s0[wr] - 2.0 * in_vx[i] * s2[wr] + RA_irr[step, i]
         for k in range(d):
             uu, vv, aa = U[step - 1, k], UD[step - 1, k], UA[step - 1, k]
             vm[k] = c0 * uu + c2 * vv + c3 * aa
             vc[k] = c1 * uu + c4 * vv + c5 * aa
-        # unit histories: hu = Kinv (g + M vm + C vc); Ph = g_r + Mrf vm + Crf vc - B hu
-        for e in range(nU):
-            n, nr, o, orr = u_n[e], u_nr[e], u_off[e], r_off[e]
-            KMe, KCe, Be = KM[e], KC[e], Bm[e]
-            vme, vce, hue = vm[o:o + n], vc[o:o + n], hu[o:o + n]
-            for a in range(n):
-                acc = Kg[e, a]
-                row1, row2 = KMe[a], KCe[a]
-                for b in range(n):
-                    acc += row1[b] * vme[b] + row2[b] * vce[b]
-                hue[a] = acc
-            mc = u_flag[e, 2]
-            for a in range(nr):
-                acc = Gr[e, a]
-                row = Be[a]
-                for b in range(n):
-                    acc -= row[b] * hue[b]
-                if mc:
-                    row1, row2 = Mrf[e, a], Crf[e, a]
-                    for b in range(n):
-                        acc += row1[b] * vme[b] + row2[b] * vce[b]
-                Ph[orr + a] = acc
+        _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
+                        ph_nnz, ph_col, ph_val, vm, vc, z, wv, hu, Ph)
 
         # -- the wheel-rail compatibility loop --------------------------------------------
         iters = 0
@@ -251,21 +317,26 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             Psi[:, :] = 0.0
             R1[:, :] = 0.0
             R2[:, :] = 0.0
-            for i in range(w):
-                vx = in_vx[i]
-                for a in range(psi_n[i]):
-                    j = psi_idx[i, a]
-                    Psi[i, j] = psi[i, a]
-                    R1[i, j] = c1 * psi[i, a] + vx * dpsi[i, a]
-                    R2[i, j] = c0 * psi[i, a] + 2.0 * c1 * vx * dpsi[i, a] + vx * vx * ddpsi[i, a]
+            for p in range(nP):
+                for wr in range(p_row0[p], p_row0[p] + p_nrow[p]):
+                    for i in range(w):  # (direct coupling: small problems, clarity first)
+                        if in_row[i] != wr:
+                            continue
+                        vx = in_vx[i]
+                        for a in range(p_n[p]):
+                            j = p_idx[p, a]
+                            ps, dp, ddp = psi[wr, a], dpsi[wr, a], ddpsi[wr, a]
+                            Psi[i, j] = ps
+                            R1[i, j] = c1 * ps + vx * dp
+                            R2[i, j] = c0 * ps + 2.0 * c1 * vx * dp + vx * vx * ddp
             G[:, :] = 0.0
             for i in range(w):
                 Pc[i] = Ph[i]
             for e in range(nU):
-                nr, o = u_nr[e], r_off[e]
+                t, nr, o = u_tab[e], u_nr[e], r_off[e]
                 for a in range(nr):
                     for b in range(nr):
-                        hr, hv, ha = Hm[e, 0, a, b], Hm[e, 1, a, b], Hm[e, 2, a, b]
+                        hr, hv, ha = Hm[t, 0, a, b], Hm[t, 1, a, b], Hm[t, 2, a, b]
                         Pc[o + a] += hr * r0[o + b] + hv * rd0[o + b] + ha * ra0[o + b]
                         for j in range(m):
                             G[o + a, j] += hr * Psi[o + b, j] + hv * R1[o + b, j] + ha * R2[o + b, j]
@@ -284,10 +355,10 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         have_prev = False
         while not converged:
             iters += 1
-            _rail_motion(w, psi_idx, psi, dpsi, ddpsi, psi_n, q1, in_vx, c0, c1, r0, rd0, ra0,
-                         r, rd, ra, derivatives)
-            _rail_forces(nU, u_nr, r_off, u_flag, Hm, Ph, r, rd, ra, Pc)
-            _modal_forces(w, psi_idx, psi, psi_n, Pc, Qf)
+            _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
+                         r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives)
+            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
+            _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 for j in range(m):
                     q1[j] = (Qf[j] + hist_b[j]) / kb[j]
@@ -326,15 +397,12 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             have_prev = True
         if not converged:
             return NOT_CONVERGED, step, resid
-        # rail motion and forces of the accepted q1; the vehicles' new state (eq. 1)
-        _rail_motion(w, psi_idx, psi, dpsi, ddpsi, psi_n, q1, in_vx, c0, c1, r0, rd0, ra0,
-                     r, rd, ra, True)
-        _rail_forces(nU, u_nr, r_off, u_flag, Hm, Ph, r, rd, ra, Pc)
-        for e in range(nU):  # the vehicles' new free DOFs, eq. 1
-            n, nr, o, orr = u_n[e], u_nr[e], u_off[e], r_off[e]
-            rs = slice(orr, orr + nr)
-            _affine3(hu[o:o + n], Sm[e, :, :n, :nr], r[rs], rd[rs], ra[rs], u_flag[e, 0],
-                     u_flag[e, 1], u1[o:o + n])
+        # rail motion and forces of the accepted q1 (the rail rates only where a unit feels
+        # them: otherwise rd, ra enter nothing below)
+        _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
+                     r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives)
+        _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
+        _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
             ud1[k] = c1 * du - c4 * UD[step - 1, k] - c5 * UA[step - 1, k]
@@ -443,29 +511,135 @@ def _input_classes(system, t_coef, act, nact):
     return in_class, k_coef
 
 
+def _points(system, in_class):
+    """Group the rail inputs into points (same track, same x at every step: the inputs of one
+    axle) and, within a point, into rows (same class, hence the same rail-level shape)."""
+    X = system.x
+    points = {}  # (track, x at step 0, vx) -> [[inputs of one identical x column], ...]
+    for i in range(system.n_inputs):
+        key = (int(system.input_track[i]), float(X[0, i]), float(system.input_vx[i]))
+        for members in points.setdefault(key, []):
+            if np.array_equal(X[:, members[0]], X[:, i]):
+                members.append(i)
+                break
+        else:
+            points[key].append([i])
+    members = sorted((g for gs in points.values() for g in gs), key=lambda g: g[0])
+    p_col, p_track, p_row0, p_nrow, row_class = [], [], [], [], []
+    in_row = np.zeros(system.n_inputs, dtype=np.int64)
+    for g in members:
+        p_col.append(g[0])
+        p_track.append(system.input_track[g[0]])
+        p_row0.append(len(row_class))
+        classes = list(dict.fromkeys(int(in_class[i]) for i in g))
+        p_nrow.append(len(classes))
+        for i in g:
+            in_row[i] = len(row_class) + classes.index(int(in_class[i]))
+        row_class += classes
+    as_int = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
+    return dict(p_col=as_int(p_col), p_track=as_int(p_track), p_row0=as_int(p_row0),
+                p_nrow=as_int(p_nrow), row_class=as_int(row_class), in_row=in_row)
+
+
+class _Tables:
+    """The step matrices of the distinct unit states (model and contact set), shared by all
+    units in that state.  Dense: K_hat^-1, S, H; sparse rows (padded CSR): [M_ff C_ff] over a
+    unit's [vm, vc] and [M_rf C_rf -B] over its [vm, vc, hu] (offsets 0, nmax, 2 nmax)."""
+
+    def __init__(self, nmax, rmax):
+        self.nmax, self.rmax = nmax, rmax
+        self.index = {}
+        self.entries = []
+
+    def _zero(self):
+        nmax, rmax = self.nmax, self.rmax
+        return dict(flag=np.zeros(3, dtype=np.bool_), Gf=np.zeros(nmax), Uc=np.zeros(nmax),
+                    Kinv=np.zeros((nmax, nmax)), Gr=np.zeros(rmax),
+                    Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)), w=[], ph=[])
+
+    def add(self, unit) -> int:
+        nmax, rmax = self.nmax, self.rmax
+        n, nr = unit.model.n_dofs, unit.model.n_rail
+        Sm = np.zeros((3, nmax, rmax))
+        Hm = np.zeros((3, rmax, rmax))
+        for k in range(3):
+            Sm[k, :n, :nr] = unit.S[k]
+            Hm[k, :nr, :nr] = unit.H[k]
+        flag = np.zeros(3, dtype=np.bool_)
+        for k in range(2):  # does the unit feel rail velocity (k = 0) / acceleration (k = 1)?
+            flag[k] = bool(np.any(unit.H[k + 1] != 0) or np.any(unit.S[k + 1] != 0))
+        Kinv = np.zeros((nmax, nmax))
+        Kinv[:n, :n] = unit.Kinv
+        e = dict(flag=flag, Gf=_pad(unit.g_f, nmax), Uc=_pad(unit.u_const, nmax), Kinv=Kinv,
+                 Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm,
+                 w=_csr([unit.Mff, unit.Cff], [0, nmax]),
+                 ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
+        key = b"".join(v.tobytes() for name, v in e.items() if name not in ("w", "ph"))
+        key += repr((e["w"], e["ph"])).encode()
+        if key not in self.index:
+            self.index[key] = len(self.entries)
+            self.entries.append(e)
+        return self.index[key]
+
+    def arrays(self) -> dict:
+        E = self.entries or [self._zero()]  # (no units: the kernel still wants the arrays)
+        out = {name: np.stack([e[name] for e in E]) for name in
+               ("Gf", "Uc", "Kinv", "Gr", "Sm", "Hm")}
+        out["m_flag"] = np.stack([e["flag"] for e in E])
+        for name, rows in (("w", self.nmax), ("ph", self.rmax)):
+            width = max([len(row[0]) for e in E for row in e[name]] + [1])
+            nnz = np.zeros((len(E), rows), dtype=np.int64)
+            col = np.zeros((len(E), rows, width), dtype=np.int64)
+            val = np.zeros((len(E), rows, width))
+            for t, e in enumerate(E):
+                for a, (cols, vals) in enumerate(e[name]):
+                    nnz[t, a] = len(cols)
+                    col[t, a, : len(cols)] = cols
+                    val[t, a, : len(cols)] = vals
+            out[name + "_nnz"], out[name + "_col"], out[name + "_val"] = nnz, col, val
+        return out
+
+
+def _pad(v, n):
+    out = np.zeros(n)
+    out[: len(v)] = v
+    return out
+
+
+def _csr(blocks, offsets):
+    """Rows of [A_0 A_1 ...] as (columns, values) of their non-zeros, block k's columns shifted
+    by offsets[k]."""
+    rows = []
+    for a in range(blocks[0].shape[0]):
+        cols, vals = [], []
+        for A, off in zip(blocks, offsets, strict=True):
+            nz = np.flatnonzero(A[a])
+            cols += (nz + off).tolist()
+            vals += A[a, nz].tolist()
+        rows.append((tuple(cols), tuple(vals)))
+    return rows
+
+
 def pack(system) -> dict:
     """Flat arrays of a :class:`~vbi3d.solve.system.CoupledSystem` for the kernel."""
     units = system.units
-    nU = len(units)
     nmax = max([u.model.n_dofs for u in units] + [1])
     rmax = max([u.model.n_rail for u in units] + [1])
+    tables = _Tables(nmax, rmax)
     arrays = dict(
         u_n=np.array([u.model.n_dofs for u in units], dtype=np.int64),
         u_nr=np.array([u.model.n_rail for u in units], dtype=np.int64),
         u_off=np.array([u.dofs[0] if len(u.dofs) else 0 for u in units], dtype=np.int64),
         r_off=np.array([u.inputs[0] if len(u.inputs) else 0 for u in units], dtype=np.int64),
-        u_flag=np.zeros((nU, 3), dtype=np.bool_),
-        Kg=np.zeros((nU, nmax)), KM=np.zeros((nU, nmax, nmax)), KC=np.zeros((nU, nmax, nmax)),
-        Gr=np.zeros((nU, rmax)), Mrf=np.zeros((nU, rmax, nmax)), Crf=np.zeros((nU, rmax, nmax)),
-        Bm=np.zeros((nU, rmax, nmax)), Sm=np.zeros((nU, 3, nmax, rmax)),
-        Hm=np.zeros((nU, 3, rmax, rmax)),
+        tables=tables,
     )
-    for e, unit in enumerate(units):
+    for unit in units:
         # the kernel addresses a unit's DOFs and rail inputs as contiguous slices
         for idx in (unit.dofs, unit.inputs):
             if len(idx) and not np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
                 raise ValueError("unit DOFs and rail inputs must be contiguous")
-        _fill_unit(arrays, e, unit)
+    arrays["u_tab"] = np.array([tables.add(u) for u in units], dtype=np.int64)
+    arrays.update(tables.arrays())
     contacts = [(e, j, c) for e, u in enumerate(units) for j, c in enumerate(u.model.contacts)
                 if system.analysis.interaction == "vbi"]
     nC = len(contacts)
@@ -491,12 +665,14 @@ def pack(system) -> dict:
         arrays["c_input"][cc] = unit.inputs[unit.model.rail_names.index(name)]
     (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], t_coef, arrays["t_act"],
      arrays["t_nact"]) = _track_arrays(system)
-    arrays["in_class"], arrays["k_coef"] = _input_classes(system, t_coef, arrays["t_act"],
-                                                          arrays["t_nact"])
+    in_class, arrays["k_coef"] = _input_classes(system, t_coef, arrays["t_act"],
+                                                arrays["t_nact"])
+    arrays.update(_points(system, in_class))
     feedback = any(np.any(np.asarray(H) != 0.0) for u in units for H in u.H)
     arrays["feedback"] = bool(feedback)
     # rail velocities/accelerations (and the shape derivatives they need) only when used
-    arrays["derivatives"] = bool(arrays["u_flag"][:, :2].any()) or system.analysis.coupling == "direct"
+    arrays["derivatives"] = (bool(arrays["m_flag"][arrays["u_tab"], :2].any())
+                             or system.analysis.coupling == "direct")
     return arrays
 
 
@@ -507,24 +683,6 @@ def _contact_rail(model, c) -> str:
     if model.dimension == "2d":
         return f"axle{c.axle + 1}.{c.direction}"
     return f"axle{c.axle + 1}.{c.side}.{c.direction}"
-
-
-def _fill_unit(arrays, e, unit):
-    n, nr = unit.model.n_dofs, unit.model.n_rail
-    Kinv = unit.Kinv
-    arrays["Kg"][e, :n] = Kinv @ unit.g_f + unit.u_const
-    arrays["KM"][e, :n, :n] = Kinv @ unit.Mff
-    arrays["KC"][e, :n, :n] = Kinv @ unit.Cff
-    arrays["Gr"][e, :nr] = unit.g_r
-    arrays["Mrf"][e, :nr, :n] = unit.Mrf
-    arrays["Crf"][e, :nr, :n] = unit.Crf
-    arrays["Bm"][e, :nr, :n] = unit.B
-    for k in range(3):
-        arrays["Sm"][e, k, :n, :nr] = unit.S[k]
-        arrays["Hm"][e, k, :nr, :nr] = unit.H[k]
-    for k in range(2):  # does the unit feel rail velocity (k = 0) / acceleration (k = 1)?
-        arrays["u_flag"][e, k] = bool(np.any(unit.H[k + 1] != 0) or np.any(unit.S[k + 1] != 0))
-    arrays["u_flag"][e, 2] = bool(np.any(unit.Mrf != 0) or np.any(unit.Crf != 0))
 
 
 def run_compiled(system, history, progress=None, chunk: int = 500):
@@ -543,6 +701,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
     r_irr, rd_irr, ra_irr = system.irr
     want_open = np.zeros(len(arr["c_k"]), dtype=np.int64)
     ud_hist = np.zeros_like(history.u)
+    in_vx = np.ascontiguousarray(system.input_vx, dtype=float)
     step = 1
     n = system.n_steps
     redo = {}
@@ -552,14 +711,16 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             step, stop, np.array(nm.c), a.coupling == "direct", a.tolerance, a.max_iterations,
             arr["feedback"], arr["derivatives"], kb, two_zw,
             arr["t_x0"], arr["t_len"], arr["t_nseg"], arr["t_act"], arr["t_nact"],
-            arr["in_class"], arr["k_coef"],
-            system.input_track.astype(np.int64), system.input_vx, system.x, r_irr, rd_irr,
-            ra_irr,
-            arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"], arr["u_flag"], arr["Kg"],
-            arr["KM"], arr["KC"],
-            arr["Gr"], arr["Mrf"], arr["Crf"], arr["Bm"], arr["Sm"], arr["Hm"],
-            arr["c_unit"], arr["c_nnz"], arr["c_col"], arr["c_val"], arr["c_k"], arr["c_c"], arr["c_one"], arr["c_open"],
-            arr["c_input"],
+            arr["k_coef"],
+            arr["p_col"], arr["p_track"], arr["p_row0"], arr["p_nrow"], arr["row_class"],
+            arr["in_row"],
+            in_vx, system.x, r_irr, rd_irr, ra_irr,
+            arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
+            arr["m_flag"], arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
+            arr["Kinv"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"], arr["Sm"],
+            arr["Hm"],
+            arr["c_unit"], arr["c_nnz"], arr["c_col"], arr["c_val"], arr["c_k"], arr["c_c"],
+            arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_hist, history.ua, history.P,
             history.r, history.iterations, history.lifted, history.gap, want_open,
         )
@@ -574,13 +735,18 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
         if code == CONTACT_CHANGED:
             touched = {arr["c_unit"][cc] for cc in np.flatnonzero(want_open != arr["c_open"])}
             arr["c_open"][:] = want_open
+            tables = arr["tables"]
+            n_tables = len(tables.entries)
             for e in touched:
                 unit = system.units[e]
                 mask = tuple(j for cc, (ee, j) in enumerate(arr["c_index"])
                              if ee == e and arr["c_open"][cc])
                 condense(unit, nm, a.interaction, mask)
-                _fill_unit(arr, e, unit)
-                arr["derivatives"] = arr["derivatives"] or bool(arr["u_flag"][e, :2].any())
+                arr["u_tab"][e] = tables.add(unit)
+            if len(tables.entries) > n_tables:  # a contact state not seen before
+                arr.update(tables.arrays())
+            arr["derivatives"] = arr["derivatives"] or bool(
+                arr["m_flag"][arr["u_tab"], :2].any())
             redo[at] = redo.get(at, 0) + 1
             if redo[at] > 10:
                 return "failed", (f"contact set did not settle at step {at} "
