@@ -153,23 +153,32 @@ def _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf):
 
 
 @_njit
+def _matvec_add(A, x, n, out, o):
+    """out[o + a] += A[a, :len(x)] @ x for a < n; A (a C-contiguous table entry) and x views
+    taken once per unit.
+
+    The inner loop indexes the views with the bare loop counter on purpose: an index like
+    x[o + b] cannot be proven non-negative, numba's wrap-around check for negative indices
+    then stays in the loop and LLVM does not vectorise it (3x slower here)."""
+    for a in range(n):
+        acc = 0.0
+        for b in range(x.shape[0]):
+            acc += A[a, b] * x[b]
+        out[o + a] += acc
+
+
+@_njit
 def _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc):
     """P = P_h + H_r r (+ H_v r') (+ H_a r'') for every unit (eq. 2 of system.py)."""
     for e in range(u_tab.shape[0]):
         t, o, nr = u_tab[e], r_off[e], u_nr[e]
-        f1, f2 = m_flag[t, 0], m_flag[t, 1]
         for a in range(nr):
-            acc = Ph[o + a]
-            for b in range(nr):
-                acc += Hm[t, 0, a, b] * r[o + b]
-            if f1:
-                for b in range(nr):
-                    acc += Hm[t, 1, a, b] * rd[o + b]
-            if f2:
-                for b in range(nr):
-                    acc += Hm[t, 2, a, b] * ra[o + b]
-            Pc[o + a] = acc
-
+            Pc[o + a] = Ph[o + a]
+        _matvec_add(Hm[t, 0], r[o:o + nr], nr, Pc, o)
+        if m_flag[t, 0]:
+            _matvec_add(Hm[t, 1], rd[o:o + nr], nr, Pc, o)
+        if m_flag[t, 1]:
+            _matvec_add(Hm[t, 2], ra[o:o + nr], nr, Pc, o)
 
 @_njit
 def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
@@ -188,10 +197,11 @@ def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val,
             for k in range(w_nnz[t, a]):
                 acc += w_val[t, a, k] * z[w_col[t, a, k]]
             wv[a] = acc
+        Ke = Kinv[t]
         for a in range(n):
             acc = Uc[t, a]
             for b in range(n):
-                acc += Kinv[t, a, b] * wv[b]
+                acc += Ke[a, b] * wv[b]
             hu[o + a] = acc
             z[2 * nmax + a] = acc
         for a in range(nr):
@@ -206,19 +216,13 @@ def _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u
     """The vehicles' new free DOFs u = h + S_r r (+ S_v r') (+ S_a r''), eq. 1."""
     for e in range(u_tab.shape[0]):
         t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
-        f1, f2 = m_flag[t, 0], m_flag[t, 1]
         for a in range(n):
-            acc = hu[o + a]
-            for b in range(nr):
-                acc += Sm[t, 0, a, b] * r[orr + b]
-            if f1:
-                for b in range(nr):
-                    acc += Sm[t, 1, a, b] * rd[orr + b]
-            if f2:
-                for b in range(nr):
-                    acc += Sm[t, 2, a, b] * ra[orr + b]
-            u1[o + a] = acc
-
+            u1[o + a] = hu[o + a]
+        _matvec_add(Sm[t, 0], r[orr:orr + nr], n, u1, o)
+        if m_flag[t, 0]:
+            _matvec_add(Sm[t, 1], rd[orr:orr + nr], n, u1, o)
+        if m_flag[t, 1]:
+            _matvec_add(Sm[t, 2], ra[orr:orr + nr], n, u1, o)
 
 @_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
