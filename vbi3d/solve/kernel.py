@@ -107,26 +107,31 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
 
 
 @_njit
-def _row_dots(p_n, p_idx, p_row0, p_nrow, A, vec, out):
-    """out[w] = A[w, :] . vec[active modes of w's point], for every row w."""
+def _row_dots(p_n, p_idx, p_row0, p_nrow, A, vec, out, buf):
+    """out[w] = A[w, :] . vec[active modes of w's point], for every row w: the active entries
+    are gathered once per point into buf, then each row is a contiguous dot product."""
     for p in range(p_n.shape[0]):
         na = p_n[p]
+        idx = p_idx[p]
+        for a in range(na):
+            buf[a] = vec[idx[a]]
         for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
+            row = A[w]
             s = 0.0
             for a in range(na):
-                s += A[w, a] * vec[p_idx[p, a]]
+                s += row[a] * buf[a]
             out[w] = s
 
 
 @_njit
 def _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                 r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives):
+                 r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf):
     """Rail displacement, velocity and acceleration under every input for modal coordinates
     q1 (eq. 3 of system.py and its time derivatives, convective terms included)."""
-    _row_dots(p_n, p_idx, p_row0, p_nrow, psi, q1, s0)
+    _row_dots(p_n, p_idx, p_row0, p_nrow, psi, q1, s0, buf)
     if derivatives:
-        _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, q1, s1)
-        _row_dots(p_n, p_idx, p_row0, p_nrow, ddpsi, q1, s2)
+        _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, q1, s1, buf)
+        _row_dots(p_n, p_idx, p_row0, p_nrow, ddpsi, q1, s2, buf)
     for i in range(in_row.shape[0]):
         w = in_row[i]
         r[i] = s0[w] + r0[i]
@@ -137,19 +142,25 @@ def _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1
 
 
 @_njit
-def _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf):
-    """Qf = sum_i s_i psi_i P_i, summed per row first (inputs of one row share psi)."""
+def _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf, buf):
+    """Qf = sum_i s_i psi_i P_i, summed per row first (inputs of one row share psi), then per
+    point into buf (contiguous), then scattered onto the point's active modes."""
     Prow[:] = 0.0
     for i in range(in_row.shape[0]):
         Prow[in_row[i]] += Pc[i]
     Qf[:] = 0.0
     for p in range(p_n.shape[0]):
-        r0, r1 = p_row0[p], p_row0[p] + p_nrow[p]
-        for a in range(p_n[p]):
-            acc = 0.0
-            for w in range(r0, r1):
-                acc += psi[w, a] * Prow[w]
-            Qf[p_idx[p, a]] += acc
+        na = p_n[p]
+        for a in range(na):
+            buf[a] = 0.0
+        for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
+            row = psi[w]
+            f = Prow[w]
+            for a in range(na):
+                buf[a] += row[a] * f
+        idx = p_idx[p]
+        for a in range(na):
+            Qf[idx[a]] += buf[a]
 
 
 @_njit
@@ -255,6 +266,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     s1 = np.zeros(nW)
     s2 = np.zeros(nW)
     Prow = np.zeros(nW)
+    buf = np.zeros(amax)  # one point's active modes
     bm = np.empty(m)
     bc = np.empty(m)
     hist_b = np.empty(m)
@@ -299,9 +311,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         for i in range(w):
             r0[i] = R_irr[step, i]
         if derivatives:  # rail velocity and acceleration at q = 0 (history and convection)
-            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bm, s0)
-            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bc, s1)
-            _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, bc, s2)
+            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bm, s0, buf)
+            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bc, s1, buf)
+            _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, bc, s2, buf)
             for i in range(w):
                 wr = in_row[i]
                 rd0[i] = -s1[wr] + RD_irr[step, i]
@@ -360,9 +372,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         while not converged:
             iters += 1
             _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                         r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives)
+                         r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf)
             _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
-            _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf)
+            _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf, buf)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 for j in range(m):
                     q1[j] = (Qf[j] + hist_b[j]) / kb[j]
@@ -404,7 +416,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         # rail motion and forces of the accepted q1 (the rail rates only where a unit feels
         # them: otherwise rd, ra enter nothing below)
         _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                     r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives)
+                     r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf)
         _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
         _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1)
         for k in range(d):
