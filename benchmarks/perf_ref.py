@@ -14,6 +14,7 @@ setup_s (building the system: modes, condensation, irregularity under every whee
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import time
@@ -72,13 +73,14 @@ def main() -> None:
 
     compile_s = 0.0
     if not args.numpy:
-        # compile (or load from the cache) on a two-step copy of the problem
-        t0 = time.perf_counter()
-        short = build_system(sc.bridge, list(sc.tracks), runs,
-                             sc.analysis.__class__(**{**sc.analysis.__dict__,
-                                                      "free_vibration": 0.0}))
+        # compile (or load from the cache) on a two-step copy of the problem; only this is
+        # timed (building the copy is set-up), its units are copies (a contact change would
+        # re-condense them)
+        short = copy.copy(system)
+        short.units = copy.deepcopy(system.units)
         short.time, short.x = short.time[:3], short.x[:3]
         short.irr = tuple(a[:3] for a in short.irr)
+        t0 = time.perf_counter()
         integrate(short, compiled=True)
         compile_s = time.perf_counter() - t0
         print(f"JIT compile / cache load: {compile_s:.2f} s (numba {kernel.numba.__version__})")
