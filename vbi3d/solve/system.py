@@ -43,6 +43,7 @@ class TrackSetup:
     name: str
     line: object  # TrackLine
     irregularity: object = None  # vbi3d.track.Irregularity or None
+    shortest_wavelength: float = math.inf  # of the irregularity [m] (for the time step)
 
 
 @dataclass(frozen=True)
@@ -197,26 +198,43 @@ def rail_shapes(system: CoupledSystem, x: np.ndarray):
     return out
 
 
-def default_time_step(bridge, units, analysis: Analysis, speeds) -> tuple[float, float]:
-    """A time step resolving the highest frequency that matters, and that frequency [Hz].
+def default_time_step(bridge, units, analysis: Analysis, tracks=(), runs=()) -> tuple[float, str]:
+    """A time step resolving the highest frequency that matters [s], and what that is.
 
-    The highest bridge mode used and the vehicles' suspension frequencies (rails fixed) are
-    resolved with ``steps_per_period`` steps per period (the TTB-2D guide's dt = 1 / (2 f_max)
-    only reaches the Nyquist limit; accuracy needs more).  Contact frequencies of wheelsets on
-    Hertz springs (hundreds of Hz) are not resolved by default: average-acceleration Newmark
-    integrates them stably.
+    Resolved with ``steps_per_period`` steps per period (the TTB-2D guide's dt = 1 / (2 f_max)
+    only reaches the Nyquist limit; accuracy needs more): the highest bridge mode used; the
+    vehicles' natural frequencies with the rails fixed (their wheelsets on the contact springs
+    included: a wheel that may lift must be followed); and the excitation v / lambda_min of the
+    shortest irregularity wavelength under each train.
     """
-    f = [float(np.max(bridge.frequencies))]
-    for unit in units:
-        if unit.model.n_dofs and analysis.interaction == "vbi":
+    n = analysis.steps_per_period
+    # frequency [Hz] and steps per period asked of each source; wheel-contact modes and the
+    # excitation of the irregularity are resolved with half as many steps as the structure
+    need = {"the highest bridge mode": (float(np.max(bridge.frequencies)), n)}
+    if analysis.interaction == "vbi":
+        for unit in units:
+            if not unit.model.n_dofs:
+                continue
             fv = unit.model.natural_frequencies()
-            if unit.model.contacts:
-                fv = fv[fv < 80.0]  # suspension modes; wheelset-on-contact modes are stiff
-            if len(fv):
-                f.append(float(fv.max()))
-    f_max = max(f)
-    dt = 1.0 / (analysis.steps_per_period * f_max)
-    return min(dt, 0.01), f_max
+            if unit.model.contacts:  # wheelsets on their contact springs: hundreds of Hz
+                need["the wheelsets on their contact springs"] = (
+                    max(float(fv.max()), need.get("the wheelsets on their contact springs",
+                                                  (0.0, 0))[0]), max(n // 2, 2))
+                fv = fv[fv < 0.25 * fv.max()]
+            if len(fv) and fv.max() > need.get("the vehicles' suspension", (0.0, 0))[0]:
+                need["the vehicles' suspension"] = (float(fv.max()), n)
+        names = [t.name for t in tracks]
+        for run in runs:
+            lam = tracks[names.index(run.track)].shortest_wavelength if run.track in names \
+                else np.inf
+            if np.isfinite(lam) and lam > 0:
+                key = "the shortest irregularity wavelength at speed"
+                f_old = need.get(key, (0.0, 0))[0]
+                need[key] = (max(f_old, run.speed / lam), max(n // 2, 2))
+    what = max(need, key=lambda k: need[k][0] * need[k][1])
+    f_res, steps = need[what]
+    dt = min(1.0 / (steps * f_res), 0.01)
+    return dt, f"{what} ({f_res:.1f} Hz, {steps} steps per period)"
 
 
 def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
@@ -273,15 +291,18 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
             units.append(UnitBlock(model=model, run=r, inputs=np.array(idx, dtype=int), dofs=dofs))
     t_end += analysis.free_vibration
 
+    # the irregular track over the stretch the wheels cover (needed for the time step)
+    ends = np.array([[i["x_at_zero"] for i in inputs],
+                     [i["x_at_zero"] + i["vx"] * t_end for i in inputs]])
+    tracks = [_with_profile(track, k, inputs, ends) for k, track in enumerate(tracks)]
+
     warnings = []
-    nm = Newmark(1.0)  # placeholder, replaced below
-    dt_auto, f_res = default_time_step(bridge, units, analysis, [r.speed for r in runs])
+    dt_auto, resolved = default_time_step(bridge, units, analysis, tracks, runs)
     dt = analysis.dt if analysis.dt is not None else dt_auto
     if analysis.dt is not None and analysis.dt > 2.0 * dt_auto:
         warnings.append(
-            f"time step {analysis.dt:g} s resolves {1.0 / (analysis.dt * f_res):.1f} steps per "
-            f"period of the highest frequency used ({f_res:.1f} Hz); "
-            f"{analysis.steps_per_period} are advised (dt <= {dt_auto:.2e} s)"
+            f"time step {analysis.dt:g} s is coarse for {resolved}: "
+            f"that asks for dt <= {dt_auto:.2e} s"
         )
     nm = Newmark(dt, analysis.beta, analysis.gamma)
     n_steps = int(math.ceil(t_end / dt)) + 1
@@ -290,7 +311,6 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
     x = np.empty((n_steps, len(inputs)))
     for i, inp in enumerate(inputs):
         x[:, i] = inp["x_at_zero"] + inp["vx"] * time
-    tracks = [_with_profile(track, k, inputs, x) for k, track in enumerate(tracks)]
     irr = _irregularity_under_wheels(tracks, runs, inputs, x, dt)
 
     system = CoupledSystem(
@@ -324,8 +344,10 @@ def _with_profile(track: TrackSetup, k: int, inputs: list, x: np.ndarray) -> Tra
     track: the profile begins (with its run-in taper) just ahead of the leading axle of the
     trains running towards +x, and ends likewise ahead of those running towards -x."""
     irr = track.irregularity
-    if irr is None or hasattr(irr, "rails"):
+    if irr is None:
         return track
+    if hasattr(irr, "rails"):  # an irregularity object given directly
+        return replace(track, shortest_wavelength=getattr(irr, "min_wavelength", math.inf))
     cols = [i for i, inp in enumerate(inputs) if inp["track"] == k]
     if not cols:  # no train on this track
         return replace(track, irregularity=None)
@@ -338,9 +360,10 @@ def _with_profile(track: TrackSetup, k: int, inputs: list, x: np.ndarray) -> Tra
     profile = irr(float(x_start), float(x_end))
     if back and profile.taper.run_out <= 0.0:
         profile = replace(profile, taper=replace(profile.taper, run_out=profile.taper.run_in))
+    lam = profile.min_wavelength  # of the profile itself, not of its table
     if not profile.is_zero:
         profile = profile.sampled()  # Hermite tables: the fast path for millions of points
-    return replace(track, irregularity=profile)
+    return replace(track, irregularity=profile, shortest_wavelength=lam)
 
 
 def _half_gauge(model, axle: int) -> float:
