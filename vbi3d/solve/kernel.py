@@ -109,18 +109,18 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
 @_njit
 def _row_dots(p_n, p_idx, p_row0, p_nrow, A, vec, out, buf):
     """out[w] = A[w, :] . vec[active modes of w's point], for every row w: the active entries
-    are gathered once per point into buf, then each row is a contiguous dot product."""
+    are gathered once per point into buf, then each row is a contiguous dot product.  (Plain
+    2-D indexing here: a view per row cost more than the ~10 products it serves.)"""
     for p in range(p_n.shape[0]):
         na = p_n[p]
-        idx = p_idx[p]
         for a in range(na):
-            buf[a] = vec[idx[a]]
-        for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
-            row = A[w]
+            buf[a] = vec[p_idx[p, a]]
+        w0 = p_row0[p]
+        for k in range(p_nrow[p]):
             s = 0.0
             for a in range(na):
-                s += row[a] * buf[a]
-            out[w] = s
+                s += A[w0 + k, a] * buf[a]
+            out[w0 + k] = s
 
 
 @_njit
@@ -133,9 +133,10 @@ def _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1
         _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, q1, s1, buf)
         _row_dots(p_n, p_idx, p_row0, p_nrow, ddpsi, q1, s2, buf)
     for i in range(in_row.shape[0]):
-        w = in_row[i]
-        r[i] = s0[w] + r0[i]
-        if derivatives:
+        r[i] = s0[in_row[i]] + r0[i]
+    if derivatives:
+        for i in range(in_row.shape[0]):
+            w = in_row[i]
             vx = in_vx[i]
             rd[i] = c1 * s0[w] + vx * s1[w] + rd0[i]
             ra[i] = c0 * s0[w] + 2.0 * c1 * vx * s1[w] + vx * vx * s2[w] + ra0[i]
@@ -153,14 +154,13 @@ def _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf, buf):
         na = p_n[p]
         for a in range(na):
             buf[a] = 0.0
-        for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
-            row = psi[w]
-            f = Prow[w]
+        w0 = p_row0[p]
+        for k in range(p_nrow[p]):
+            f = Prow[w0 + k]
             for a in range(na):
-                buf[a] += row[a] * f
-        idx = p_idx[p]
+                buf[a] += psi[w0 + k, a] * f
         for a in range(na):
-            Qf[idx[a]] += buf[a]
+            Qf[p_idx[p, a]] += buf[a]
 
 
 @_njit
@@ -211,7 +211,9 @@ def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val,
         Ke = Kinv[t]
         for a in range(n):
             acc = Uc[t, a]
-            for b in range(n):
+            # over the padded width (a multiple of 16, zero columns): the vectorised loop
+            # covers it all, no scalar remainder (stale wv entries there meet zeros)
+            for b in range(nmax):
                 acc += Ke[a, b] * wv[b]
             hu[o + a] = acc
             z[2 * nmax + a] = acc
@@ -291,7 +293,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     ud1 = np.empty(d)
     ua1 = np.empty(d)
     z = np.zeros(3 * nmax)  # one unit's [vm, vc, hu]: the columns of its CSR rows
-    wv = np.empty(nmax)
+    wv = np.zeros(nmax)  # (zeros: the padding is read, see _unit_histories)
     A = np.empty((m, m))
     G = np.empty((w, m))
     Psi = np.empty((w, m))
@@ -640,6 +642,7 @@ def pack(system) -> dict:
     """Flat arrays of a :class:`~vbi3d.solve.system.CoupledSystem` for the kernel."""
     units = system.units
     nmax = max([u.model.n_dofs for u in units] + [1])
+    nmax = (nmax + 15) // 16 * 16  # K_hat^-1 rows padded for the vectorised loop
     rmax = max([u.model.n_rail for u in units] + [1])
     tables = _Tables(nmax, rmax)
     arrays = dict(
