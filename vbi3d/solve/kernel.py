@@ -533,16 +533,21 @@ def _points(system, in_class):
     """Group the rail inputs into points (same track, same x at every step: the inputs of one
     axle) and, within a point, into rows (same class, hence the same rail-level shape)."""
     X = system.x
-    points = {}  # (track, x at step 0, vx) -> [[inputs of one identical x column], ...]
+    groups = {}  # (track, vx, x at the first and last step) -> inputs
     for i in range(system.n_inputs):
-        key = (int(system.input_track[i]), float(X[0, i]), float(system.input_vx[i]))
-        for members in points.setdefault(key, []):
-            if np.array_equal(X[:, members[0]], X[:, i]):
-                members.append(i)
-                break
-        else:
-            points[key].append([i])
-    members = sorted((g for gs in points.values() for g in gs), key=lambda g: g[0])
+        key = (int(system.input_track[i]), float(system.input_vx[i]), float(X[0, i]),
+               float(X[-1, i]))
+        groups.setdefault(key, []).append(i)
+    rep = np.zeros(system.n_inputs, dtype=np.int64)
+    for g in groups.values():
+        rep[g] = g[0]
+    same = np.ones(system.n_inputs, dtype=bool)  # the same x at every step
+    for b in range(0, len(X), 512):  # (in blocks: no temporary the size of X)
+        same &= np.all(X[b:b + 512] == X[b:b + 512, rep], axis=0)
+    members = []
+    for g in groups.values():
+        members += [[i for i in g if same[i]]] + [[i] for i in g if not same[i]]
+    members.sort(key=lambda g: g[0])
     p_col, p_track, p_row0, p_nrow, row_class = [], [], [], [], []
     in_row = np.zeros(system.n_inputs, dtype=np.int64)
     for g in members:
@@ -567,6 +572,7 @@ class _Tables:
     def __init__(self, nmax, rmax):
         self.nmax, self.rmax = nmax, rmax
         self.index = {}
+        self.by_state = {}  # (model, contact set) -> entry: skips building and comparing
         self.entries = []
 
     def _zero(self):
@@ -576,6 +582,13 @@ class _Tables:
                     Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)), w=[], ph=[])
 
     def add(self, unit) -> int:
+        # within one system a unit's matrices follow from its model and contact set alone
+        state = (id(unit.model), tuple(unit.open_mask))
+        if state not in self.by_state:
+            self.by_state[state] = self._add(unit)
+        return self.by_state[state]
+
+    def _add(self, unit) -> int:
         nmax, rmax = self.nmax, self.rmax
         n, nr = unit.model.n_dofs, unit.model.n_rail
         Sm = np.zeros((3, nmax, rmax))
