@@ -371,6 +371,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             converged = True
         omega_r = 1.0
         have_prev = False
+        fresh = False  # r, rd, ra and Pc belong to the accepted q1
         while not converged:
             iters += 1
             _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
@@ -392,6 +393,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                 resid = max(dP / Pmax, dr / rmax)
                 if resid <= tol:
                     converged = True
+                    fresh = True
                     break
             if iters >= max_iter:
                 break
@@ -415,11 +417,13 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             have_prev = True
         if not converged:
             return NOT_CONVERGED, step, resid
-        # rail motion and forces of the accepted q1 (the rail rates only where a unit feels
-        # them: otherwise rd, ra enter nothing below)
-        _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                     r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf)
-        _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
+        if not fresh:
+            # rail motion and forces of the accepted q1 (the rail rates only where a unit
+            # feels them: otherwise rd, ra enter nothing below); the iteration leaves them
+            # computed when it stops on the convergence test, as q1 is not moved after it
+            _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0,
+                         c1, r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf)
+            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
         _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
