@@ -321,7 +321,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                 rd0[i] = -s1[wr] + RD_irr[step, i]
                 ra0[i] = -s0[wr] - 2.0 * in_vx[i] * s2[wr] + RA_irr[step, i]
         for k in range(d):
-            uu, vv, aa = U[step - 1, k], UD[step - 1, k], UA[step - 1, k]
+            uu, vv, aa = U[step - 1, k], UD[(step - 1) & 1, k], UA[step - 1, k]
             vm[k] = c0 * uu + c2 * vv + c3 * aa
             vc[k] = c1 * uu + c4 * vv + c5 * aa
         _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
@@ -427,8 +427,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
-            ud1[k] = c1 * du - c4 * UD[step - 1, k] - c5 * UA[step - 1, k]
-            ua1[k] = c0 * du - c2 * UD[step - 1, k] - c3 * UA[step - 1, k]
+            ud1[k] = c1 * du - c4 * UD[(step - 1) & 1, k] - c5 * UA[step - 1, k]
+            ua1[k] = c0 * du - c2 * UD[(step - 1) & 1, k] - c3 * UA[step - 1, k]
         # one-sided contacts: open in tension, close on penetration
         changed = False
         for cc in range(c_unit.shape[0]):
@@ -470,7 +470,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             QA[step, j] = c0 * du - c2 * QD[step - 1, j] - c3 * QA[step - 1, j]
         for k in range(d):
             U[step, k] = u1[k]
-            UD[step, k] = ud1[k]
+            UD[step & 1, k] = ud1[k]
             UA[step, k] = ua1[k]
         for i in range(w):
             P[step, i] = Pc[i]
@@ -736,7 +736,9 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
     kb = omega**2 + c1 * two_zw + c0
     r_irr, rd_irr, ra_irr = system.irr
     want_open = np.zeros(len(arr["c_k"]), dtype=np.int64)
-    ud_hist = np.zeros_like(history.u)
+    # the vehicles' velocities are not kept: the loop needs the previous step's only, in a
+    # two-row ring (row step % 2)
+    ud_ring = np.zeros((2, history.u.shape[1]))
     in_vx = np.ascontiguousarray(system.input_vx, dtype=float)
     step = 1
     n = system.n_steps
@@ -757,7 +759,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["Hm"],
             arr["c_unit"], arr["c_nnz"], arr["c_col"], arr["c_val"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
-            history.q, history.qd, history.qa, history.u, ud_hist, history.ua, history.P,
+            history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
             history.r, history.iterations, history.lifted, history.gap, want_open,
         )
         history.steps_done = at
