@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import warnings
 
+from threadpoolctl import threadpool_limits
+
 from vbi3d.solve.engine import StepFailure, integrate
 from vbi3d.solve.result import Result, build_result
 from vbi3d.solve.system import build_system
@@ -21,9 +23,17 @@ def run(scenario, *, progress: bool = False) -> Result:
     from vbi3d.scenario import Scenario
 
     sc = Scenario.load(scenario)
+    # The run's linear algebra is on small matrices (vehicles of tens to hundreds of DOFs):
+    # BLAS threads only contend, and on a busy machine a threaded 171 x 171 factorisation
+    # took 0.25 s instead of 0.2 ms.
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _run(sc, progress)
+
+
+def _run(sc, progress: bool) -> Result:
     system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
     for w in system.warnings:
-        warnings.warn(w, stacklevel=2)
+        warnings.warn(w, stacklevel=3)
     bar = None
     callback = None
     if progress:

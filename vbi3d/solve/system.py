@@ -416,6 +416,21 @@ def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
     return r, rd, ra
 
 
+_CONDENSED_CACHE = 64  # condensed contact sets kept per unit
+
+
+def _spd_inverse(A: np.ndarray) -> np.ndarray:
+    """Inverse of the (symmetric positive definite) Newmark effective matrix by Cholesky.
+
+    Not scipy.linalg.inv: for the long chain of an articulated group (171 DOFs) the far
+    couplings of the inverse decay to ~1e-90 and the pivoted LU behind inv() then crawls
+    through subnormal numbers (0.25 s instead of 2 ms)."""
+    try:
+        return scipy.linalg.cho_solve(scipy.linalg.cho_factor(A), np.eye(A.shape[0]))
+    except np.linalg.LinAlgError:  # not positive definite (e.g. negative stiffness): general
+        return scipy.linalg.inv(A)
+
+
 def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = ()) -> None:
     """Fill the step matrices of a unit (eqs. 1-2 of the module docstring).
 
@@ -457,13 +472,18 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
         Cff, Cfr, Crf, Crr = C[:n, :n], C[:n, n:], C[n:, :n], C[n:, n:]
         Kff, Kfr, Krf, Krr = K[:n, :n], K[:n, n:], K[n:, :n], K[n:, n:]
         Khat = Kff + c1 * Cff + c0 * Mff
-        Kinv = scipy.linalg.inv(Khat)
+        Kinv = _spd_inverse(Khat)
         B = c0 * Mrf + c1 * Crf + Krf
         S = (-Kinv @ Kfr, -Kinv @ Cfr, -Kinv @ Mfr)
         H = (-B @ S[0] - Krr, -B @ S[1] - Crr, -B @ S[2] - Mrr)
         values = dict(Kinv=Kinv, Mff=Mff, Cff=Cff, Mrf=Mrf, Crf=Crf, B=B, S=S, H=H,
                       u_const=np.zeros(n),
                       g_f=g[:n], g_r=g[n:], static_forces=static)
+    if len(unit._cache) >= _CONDENSED_CACHE:
+        # a rough track can open many different sets of wheels: keep the memory bounded (a
+        # 171-DOF articulated group holds ~1 MB per set), always keeping the all-closed set
+        for k in [k for k in unit._cache if k[1]][: len(unit._cache) // 2]:
+            del unit._cache[k]
     unit._cache[key] = values
     for name, value in values.items():
         setattr(unit, name, value)
