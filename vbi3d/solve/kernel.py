@@ -573,11 +573,13 @@ class _Tables:
     units in that state.  Dense: K_hat^-1, S, H; sparse rows (padded CSR): [M_ff C_ff] over a
     unit's [vm, vc] and [M_rf C_rf -B] over its [vm, vc, hu] (offsets 0, nmax, 2 nmax)."""
 
-    def __init__(self, nmax, rmax):
+    def __init__(self, nmax, rmax, built=None):
         self.nmax, self.rmax = nmax, rmax
         self.index = {}
         self.by_state = {}  # (model, contact set) -> entry: skips building and comparing
         self.entries = []
+        # (model, contact set) -> (entry, key) built before, shared by the rebuilt tables
+        self.built = {} if built is None else built
 
     def _zero(self):
         nmax, rmax = self.nmax, self.rmax
@@ -593,6 +595,19 @@ class _Tables:
         return self.by_state[state]
 
     def _add(self, unit) -> int:
+        state = (id(unit.model), tuple(unit.open_mask))
+        if state not in self.built:
+            if len(self.built) >= 256:  # bounded: drop the older half
+                for k in list(self.built)[:128]:
+                    del self.built[k]
+            self.built[state] = self._build(unit)
+        e, key = self.built[state]
+        if key not in self.index:
+            self.index[key] = len(self.entries)
+            self.entries.append(e)
+        return self.index[key]
+
+    def _build(self, unit):
         nmax, rmax = self.nmax, self.rmax
         n, nr = unit.model.n_dofs, unit.model.n_rail
         Sm = np.zeros((3, nmax, rmax))
@@ -611,10 +626,7 @@ class _Tables:
                  ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
         key = b"".join(v.tobytes() for name, v in e.items() if name not in ("w", "ph"))
         key += repr((e["w"], e["ph"])).encode()
-        if key not in self.index:
-            self.index[key] = len(self.entries)
-            self.entries.append(e)
-        return self.index[key]
+        return e, key
 
     def arrays(self) -> dict:
         E = self.entries or [self._zero()]  # (no units: the kernel still wants the arrays)
@@ -773,16 +785,22 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
         if code == CONTACT_CHANGED:
             touched = {arr["c_unit"][cc] for cc in np.flatnonzero(want_open != arr["c_open"])}
             arr["c_open"][:] = want_open
-            tables = arr["tables"]
-            n_tables = len(tables.entries)
             for e in touched:
                 unit = system.units[e]
                 mask = tuple(j for cc, (ee, j) in enumerate(arr["c_index"])
                              if ee == e and arr["c_open"][cc])
-                condense(unit, nm, a.interaction, mask)
-                arr["u_tab"][e] = tables.add(unit)
-            if len(tables.entries) > n_tables:  # a contact state not seen before
+                condense(unit, nm, a.interaction, mask)  # cached per contact set
+            tables = arr["tables"]
+            states = {(id(u.model), tuple(u.open_mask)) for u in system.units}
+            if not states <= set(tables.by_state) or len(tables.entries) > 2 * len(states):
+                # a contact state not in the tables (or too many stale ones): rebuild them
+                # from the states in use only, so their size stays bounded on a rough track
+                tables = _Tables(tables.nmax, tables.rmax, tables.built)
+                arr["tables"] = tables
+                arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
                 arr.update(tables.arrays())
+            else:
+                arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
             arr["derivatives"] = arr["derivatives"] or bool(
                 arr["m_flag"][arr["u_tab"], :2].any())
             redo[at] = redo.get(at, 0) + 1
