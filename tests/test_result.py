@@ -41,3 +41,27 @@ def test_scenario_variations_follow_in_its_data():
     assert set(sc.bridge.types) == {"vertical"}  # 2d: the vertical modes only
     assert sc.runs[0].train.dimension == "2d"
     assert d["train"][0]["speed_kmh"] == 100.0  # the original dict is untouched
+
+
+def test_lateral_wheel_rail_displacement_of_contact_springs():
+    """Cars with wheelset DOFs record the wheel - rail lateral displacement at their lateral
+    contact springs; the lateral force on the rail is that spring's k_y times it (no contact
+    damping), exactly, and the summary and sweeps report its maximum."""
+    import vbi3d
+    from vbi3d.vehicle.library import load_vehicle
+
+    d = {
+        "bridge": {"n_modes": 4, "beam": {"spans_m": [20.0], "elements_per_span": 8, "section": {
+            "E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 5.0, "Iy_m4": 4.0, "Iz_m4": 10.0,
+            "J_m4": 4.0, "mass_kg_per_m": 1.5e4, "polar_mass_kgm2_per_m": 1.0e5}}},
+        "track": [{"name": "T1", "eccentricity_m": 1.0, "height_m": 1.0, "rail_length_m": 0.8}],
+        "train": [{"model": "ktx-power-car", "speed_kmh": 200.0, "hunting_amplitude_m": 2e-3}],
+        "analysis": {"free_vibration_s": 0.0},
+        "output": {"sections_m": [10.0]},
+    }
+    r = vbi3d.run(d)
+    ky = next(c.k for c in load_vehicle("ktx-power-car").contacts if c.direction == "y")
+    gap, force = r["contact/lateral_gap"], r["contact/lateral"]
+    assert gap.shape == force.shape and np.abs(gap).max() > 1e-4
+    np.testing.assert_allclose(force, ky * gap, atol=1e-6 * np.abs(force).max())
+    assert r.summary()["max_wheel_rail_lateral_m"] == np.abs(gap).max()

@@ -275,6 +275,8 @@ def envelope_row(summary: dict, static: dict | None = None, *, dt: float | None 
     steps = summary.get("wheel_lift_steps", 0) or 0
     row["wheel_lift_time_s"] = steps * dt if dt else math.nan
     row["max_wheel_lift_m"] = summary.get("max_lift_m", 0.0) or 0.0
+    lat = summary.get("max_wheel_rail_lateral_m")
+    row["max_wheel_rail_lateral_m"] = math.nan if lat is None else lat
     for name, (value, unit) in summary.get("checks", {}).items():
         row[f"check.{_slug(name)}_{_unit_suffix(unit)}"] = value
     return row

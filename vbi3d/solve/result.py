@@ -14,6 +14,8 @@ Layout (every dataset carries a ``units`` attribute)::
     contact/lateral                        (n, wheels) lateral force on the rail, + to the
                                            train's left [N] (3D only)
     contact/static_vertical, wheel_names, lifted, gap
+    contact/lateral_gap                    (n, wheels) wheel - rail lateral displacement at
+                                           lateral contact springs [m] (wheelset DOFs)
     solver/iterations                      (n,)
 
 The file is written to a temporary name and renamed when complete, so an interrupted run never
@@ -130,6 +132,8 @@ class Result:
             out["max_wheel_unloading"] = (
                 float(np.max(1.0 - ratio)) if ratio.size else None
             )
+            if "lateral_gap" in c and np.asarray(c["lateral_gap"]).size:
+                out["max_wheel_rail_lateral_m"] = float(np.max(np.abs(c["lateral_gap"])))
             if "lifted" in c:
                 lifted = np.asarray(c["lifted"])
                 out["wheel_lift_steps"] = int(lifted.any(axis=1).sum())
@@ -289,7 +293,16 @@ def build_result(system, raw, scenario=None) -> Result:
     if (~vert).any():
         contact["lateral"] = raw.P[:n][:, ~vert]
         contact["lateral_names"] = names_all[~vert]
+        # wheel - rail lateral displacement at lateral contact springs (wheelset DOFs)
+        springs = np.zeros(system.n_inputs, dtype=bool)
+        for unit in system.units:
+            for c in unit.model.contacts:
+                name = getattr(c, "rail", "")
+                if name in unit.model.rail_names:
+                    springs[unit.inputs[unit.model.rail_names.index(name)]] = True
+        contact["lateral_gap"] = raw.gap[:n][:, ~vert & springs]
         units["contact/lateral"] = "N"
+        units["contact/lateral_gap"] = "m"
     data["contact"] = contact
     data["solver"] = {"iterations": raw.iterations[:n]}
     attrs = {
