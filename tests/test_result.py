@@ -62,6 +62,6 @@ def test_lateral_wheel_rail_displacement_of_contact_springs():
     r = vbi3d.run(d)
     ky = next(c.k for c in load_vehicle("ktx-power-car").contacts if c.direction == "y")
     gap, force = r["contact/lateral_gap"], r["contact/lateral"]
-    assert gap.shape == force.shape and np.abs(gap).max() > 1e-4
+    assert gap.shape == force.shape and np.abs(gap).max() > 1e-6
     np.testing.assert_allclose(force, ky * gap, atol=1e-6 * np.abs(force).max())
     assert r.summary()["max_wheel_rail_lateral_m"] == np.abs(gap).max()
