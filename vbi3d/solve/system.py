@@ -180,7 +180,7 @@ class CoupledSystem:
 
 
 def rail_shapes(system: CoupledSystem, x: np.ndarray):
-    m = system.bridge_modes
+    m = system.bridge.n_modes
     w = len(x)
     out = [np.zeros((w, m)) for _ in range(3)]
     for k, track in enumerate(system.tracks):
@@ -333,7 +333,6 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
         dof_names=dof_names,
         warnings=warnings,
     )
-    system.bridge_modes = bridge.n_modes
     for unit in units:
         condense(unit, nm, analysis.interaction)
     return system
