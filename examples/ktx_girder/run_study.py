@@ -1,8 +1,9 @@
 """KTX over the seed-004-like PSC girder (T1 = 0.654 s, 5 % Rayleigh, FRA class 6): mid-span
 vertical (and, in 3D, lateral) envelopes and car-body accelerations vs speed, 50-300 km/h.
 
-    python examples/ktx_girder/run_study.py                          # 2D, 50 km/h steps (~1 min)
-    python examples/ktx_girder/run_study.py --speeds 50:300:10 --dimension 3d   # full (slow, hours)
+    python examples/ktx_girder/run_study.py                          # 3D, 50 km/h steps (slow
+                                                                     # above 150 km/h: lifting wheels)
+    python examples/ktx_girder/run_study.py --dimension 2d           # vertical plane, faster
 
 Compares with the ranges read from the seed's plots (mid-span uz 18-30 mm, car vertical
 0.04-0.10 g, lateral mid-span 0.10-0.16 mm, car lateral 0.10-0.18 m/s2) and plots
