@@ -65,3 +65,36 @@ def test_lateral_wheel_rail_displacement_of_contact_springs():
     assert gap.shape == force.shape and np.abs(gap).max() > 1e-6
     np.testing.assert_allclose(force, ky * gap, atol=1e-6 * np.abs(force).max())
     assert r.summary()["max_wheel_rail_lateral_m"] == np.abs(gap).max()
+
+
+def test_model_file_path_is_relative_to_the_scenario(tmp_path, monkeypatch):
+    """A [[train]] model given as a .toml path is found next to the scenario, wherever the
+    command runs from (so an example can ship its own vehicle file)."""
+    import shutil
+
+    from vbi3d.scenario import Scenario
+    from vbi3d.vehicle.library import MODELS_DIR
+
+    shutil.copy(MODELS_DIR / "vehicles" / "sprung-mass.toml", tmp_path / "my-car.toml")
+    (tmp_path / "s.toml").write_text('''
+[bridge]
+n_modes = 2
+[bridge.beam]
+spans_m = [20.0]
+elements_per_span = 6
+[bridge.beam.section]
+E_Pa = 3.5e10
+G_Pa = 1.5e10
+A_m2 = 8.0
+Iy_m4 = 8.0
+Iz_m4 = 30.0
+J_m4 = 10.0
+mass_kg_per_m = 20000.0
+polar_mass_kgm2_per_m = 3.0e5
+[[train]]
+model = "my-car.toml"
+speed_kmh = 100.0
+''')
+    monkeypatch.chdir("/")
+    sc = Scenario.from_file(tmp_path / "s.toml")
+    assert sc.runs[0].train.units[0].n_dofs == 1

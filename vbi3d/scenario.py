@@ -246,6 +246,8 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
         dimension = analysis.dimension
         if "model" in t:
             model = t.str("model")
+            if model.endswith(".toml"):  # a model file: relative to the scenario file
+                model = str(t.path_("model"))
             if "axle_loads_N" in t or "axle_positions_m" in t:
                 raise t.error("model", "give a model or inline axle_positions_m / axle_loads_N, "
                                        "not both")
