@@ -384,9 +384,17 @@ def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
         sel = [i for i, inp in enumerate(inputs) if inp["track"] == k]
         if irr is None or irr.is_zero or not sel:
             continue
-        values, slopes = irr.rails(x[:, sel])  # (4, n, len(sel)), rails z_L, z_R, y_L, y_R
-        for col, i in enumerate(sel):
+        # the inputs of an axle share their path: evaluate each distinct path once
+        paths, rep = {}, []  # (x at t = 0, dx/dt) -> column; one input per path
+        for i in sel:
+            key = (inputs[i]["x_at_zero"], inputs[i]["vx"])
+            if key not in paths:
+                paths[key] = len(rep)
+                rep.append(i)
+        values, slopes = irr.rails(x[:, rep])  # (4, n, paths): rails z_L, z_R, y_L, y_R
+        for i in sel:
             inp = inputs[i]
+            col = paths[(inp["x_at_zero"], inp["vx"])]
             if inp["vertical"]:
                 rows = (0, 1) if inp["side"] == 0 else ((0,) if inp["side"] > 0 else (1,))
                 weight = 1.0 / len(rows)
