@@ -269,12 +269,10 @@ _DOF5 = ("y", "z", "roll", "pitch", "yaw")
 
 
 @dataclass(frozen=True, kw_only=True)
-class Car3D:
-    """3D car: body and two bogies with 5 DOFs each; values per side (seed 003 App. A names)."""
+class _Running:
+    """Bogies, wheelsets, suspensions, lever arms and wheel-rail contact: the running gear
+    shared by the bogie-car and articulated templates (values per side)."""
 
-    body_mass_kg: float = param(positive=True, doc="car body mass M_c [kg]")
-    body_inertia_kgm2: tuple[float, ...] = param(length=3, positive=True,
-                                                 doc="body Ixx, Iyy, Izz [kg m^2]")
     bogie_mass_kg: float = param(positive=True, doc="bogie mass M_t [kg]")
     bogie_inertia_kgm2: tuple[float, ...] = param(length=3, positive=True,
                                                   doc="bogie Ixx, Iyy, Izz [kg m^2]")
@@ -284,14 +282,11 @@ class Car3D:
     c1z_Ns_m: float = param(0.0, doc="primary vertical damping per axle-side [N s/m]")
     k1y_N_m: float = param(positive=True, doc="primary lateral stiffness per axle-side [N/m]")
     c1y_Ns_m: float = param(0.0, doc="primary lateral damping per axle-side [N s/m]")
-    k2z_N_m: float = param(positive=True, doc="secondary vertical stiffness per bogie-side [N/m]")
+    k2z_N_m: float = param(positive=True, doc="secondary vertical stiffness per body end and side [N/m]")
     c2z_Ns_m: float = param(0.0, doc="secondary vertical damping per bogie-side [N s/m]")
-    k2y_N_m: float = param(positive=True, doc="secondary lateral stiffness per bogie-side [N/m]")
+    k2y_N_m: float = param(positive=True, doc="secondary lateral stiffness per body end and side [N/m]")
     c2y_Ns_m: float = param(0.0, doc="secondary lateral damping per bogie-side [N s/m]")
     half_wheelbase_m: float = param(positive=True, doc="half wheelbase a [m]")
-    half_bogie_distance_m: float = param(positive=True, doc="half bogie-centre distance l [m]")
-    front_overhang_m: float = param(0.0, doc="body front beyond the front bogie centre [m]")
-    rear_overhang_m: float = param(0.0, doc="body rear beyond the rear bogie centre [m]")
     b0_m: float = param(0.7175, positive=True, doc="half distance of the contact points [m]")
     b1_m: float = param(positive=True, doc="half lateral span of the primary suspension [m]")
     b2_m: float = param(positive=True, doc="half lateral span of the secondary suspension [m]")
@@ -305,14 +300,26 @@ class Car3D:
                                             "0: same as vertical (assumed) [N/m]")
     contact_c_Ns_m: float = param(0.0, doc="wheel-rail damping per wheel and direction [N s/m]")
 
+    def springs(self) -> _Springs:
+        return _Springs(self.k1z_N_m, self.c1z_Ns_m, self.k1y_N_m, self.c1y_Ns_m,
+                        self.k2z_N_m, self.c2z_Ns_m, self.k2y_N_m, self.c2y_Ns_m)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Car3D(_Running):
+    """3D car: body and two bogies with 5 DOFs each; values per side (seed 003 App. A names)."""
+
+    body_mass_kg: float = param(positive=True, doc="car body mass M_c [kg]")
+    body_inertia_kgm2: tuple[float, ...] = param(length=3, positive=True,
+                                                 doc="body Ixx, Iyy, Izz [kg m^2]")
+    half_bogie_distance_m: float = param(positive=True, doc="half bogie-centre distance l [m]")
+    front_overhang_m: float = param(0.0, doc="body front beyond the front bogie centre [m]")
+    rear_overhang_m: float = param(0.0, doc="body rear beyond the rear bogie centre [m]")
+
     def geometry(self) -> _Geometry:
         return _Geometry(self.half_bogie_distance_m, self.half_wheelbase_m,
                          self.front_overhang_m, self.rear_overhang_m, self.b0_m, self.b1_m,
                          self.b2_m, self.h1_m, self.h2_m, self.h3_m)
-
-    def springs(self) -> _Springs:
-        return _Springs(self.k1z_N_m, self.c1z_Ns_m, self.k1y_N_m, self.c1y_Ns_m,
-                        self.k2z_N_m, self.c2z_Ns_m, self.k2y_N_m, self.c2y_Ns_m)
 
 
 def _bogie_car(asm: Assembly, geo: _Geometry, spr: _Springs, *, body, bogie, wheelset,
@@ -420,7 +427,7 @@ def _car27(p: Car3D, dimension: str, name: str) -> VehicleModel:
 # articulated group (seed 004)
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True, kw_only=True)
-class Articulated:
+class Articulated(_Running):
     """N car bodies on N+1 bogies (Jacobs bogies shared by neighbours), seed 004 layout."""
 
     n_bodies: int = param(positive=True, doc="number N of car bodies in the group")
@@ -435,39 +442,13 @@ class Articulated:
     end_overhang_m: float = param(0.0, doc="outer end of an end body beyond its bogie [m]")
     end_body_cg_to_outer_bogie_m: float = param(0.0, doc="end body CG behind its outer bogie;"
                                                          " 0: half the spacing [m]")
-    bogie_mass_kg: float = param(positive=True, doc="bogie mass [kg]")
-    bogie_inertia_kgm2: tuple[float, ...] = param(length=3, positive=True,
-                                                  doc="bogie Ixx, Iyy, Izz [kg m^2]")
-    wheelset_mass_kg: float = param(positive=True, doc="wheelset mass [kg]")
-    wheelset_roll_inertia_kgm2: float = param(positive=True, doc="wheelset roll inertia [kg m^2]")
-    k1z_N_m: float = param(positive=True, doc="primary vertical per axle-side [N/m]")
-    c1z_Ns_m: float = param(0.0, doc="primary vertical damping per axle-side [N s/m]")
-    k1y_N_m: float = param(positive=True, doc="primary lateral per axle-side [N/m]")
-    c1y_Ns_m: float = param(0.0, doc="primary lateral damping per axle-side [N s/m]")
-    k2z_N_m: float = param(positive=True, doc="secondary vertical per body end and side [N/m]")
-    c2z_Ns_m: float = param(0.0, doc="secondary vertical damping per body end-side [N s/m]")
-    k2y_N_m: float = param(positive=True, doc="secondary lateral per body end and side [N/m]")
-    c2y_Ns_m: float = param(0.0, doc="secondary lateral damping per body end-side [N s/m]")
     k_TV_N_m: float = param(0.0, doc="vertical inter-car link stiffness per articulation [N/m]")
     c_TV_Ns_m: float = param(0.0, doc="vertical inter-car link damping [N s/m]")
     k_TH_N_m: float = param(0.0, doc="lateral inter-car link stiffness per articulation [N/m]")
     c_TH_Ns_m: float = param(0.0, doc="lateral inter-car link damping [N s/m]")
-    half_wheelbase_m: float = param(positive=True, doc="half wheelbase of a bogie [m]")
-    b0_m: float = param(0.7175, positive=True, doc="half distance of the contact points [m]")
-    b1_m: float = param(positive=True, doc="half lateral span of the primary suspension [m]")
-    b2_m: float = param(positive=True, doc="half lateral span of the secondary suspension [m]")
-    h1_m: float = param(signed=True, doc="body CG above the secondary suspension [m]")
-    h2_m: float = param(signed=True, doc="secondary suspension above the bogie CG [m]")
-    h3_m: float = param(signed=True, doc="bogie CG above the wheelset centre [m]")
     wheelsets: str = param("dofs", choices=("dofs", "rail"),
                            doc='"dofs": wheelsets y, z, roll on contact springs (16N+11 DOFs);'
                                ' "rail": wheelsets follow the rail (10N+5 DOFs)')
-    wheel_radius_m: float = param(0.46, positive=True, doc="wheel radius, for Hertz [m]")
-    contact_kz_N_m: float = param(0.0, doc="vertical wheel-rail stiffness per wheel; "
-                                            "0: linearised Hertz [N/m]")
-    contact_ky_N_m: float = param(0.0, doc="lateral wheel-rail stiffness per wheel; "
-                                            "0: same as vertical (assumed) [N/m]")
-    contact_c_Ns_m: float = param(0.0, doc="wheel-rail damping per wheel [N s/m]")
 
 
 def _articulated_asm(p: Articulated, dimension: str, wheelset_dofs: bool, contact=None):
