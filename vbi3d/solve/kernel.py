@@ -226,7 +226,10 @@ def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val,
 
 @_njit
 def _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1):
-    """The vehicles' new free DOFs u = h + S_r r (+ S_v r') (+ S_a r''), eq. 1."""
+    """The vehicles' new free DOFs u = h + S_r r (+ S_v r') (+ S_a r''), eq. 1.
+
+    Same shape as :func:`_rail_forces` on purpose: one shared helper taking the unit's 3-D table
+    slice measured 20 % slower on perf_ref (the views no longer vectorise)."""
     for e in range(u_tab.shape[0]):
         t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
         for a in range(n):

@@ -56,10 +56,6 @@ class Newmark:
             dt * (g / (2.0 * b) - 1.0),
         )
 
-    @property
-    def unconditionally_stable(self) -> bool:
-        return self.gamma >= 0.5 and self.beta >= 0.25 * (self.gamma + 0.5) ** 2
-
     def history(self, u, v, a):
         """Terms of the effective load: (c0 u + c2 v + c3 a) for M, (c1 u + c4 v + c5 a) for C."""
         c0, c1, c2, c3, c4, c5 = self.c

@@ -173,13 +173,10 @@ class CoupledSystem:
     def n_inputs(self) -> int:
         return len(self.input_names)
 
-    def shapes(self, step: int):
-        """Rail-input mode shapes and their x-derivatives at a step: three (w, m) arrays,
-        already multiplied by the sign s_i."""
-        return rail_shapes(self, self.x[step])
-
 
 def rail_shapes(system: CoupledSystem, x: np.ndarray):
+    """Rail-input mode shapes and their first two x-derivatives at positions x: three (w, m)
+    arrays, already multiplied by the sign s_i (the reference loop's dense form)."""
     m = system.bridge.n_modes
     w = len(x)
     out = [np.zeros((w, m)) for _ in range(3)]
