@@ -147,3 +147,26 @@ def test_moving_load_run_of_a_model_train_keeps_vehicles_static(compiled):
 
     res = build_result(system, h, sc)
     assert res.vehicles == {} and res.summary()["vehicles"] == {}
+
+
+def test_default_time_step_resolves_what_matters():
+    """dt = min(1 / (20 f_bridge,max), 1 / (10 f_contact), 1 / (10 v / lambda_min)), and a user
+    dt coarser than twice that is warned about."""
+    sc = scenario("etr500y-passenger-car")  # FRA class 5 PSD: shortest wavelength 1.524 m
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    v = 250.0 / 3.6
+    assert system.tracks[0].shortest_wavelength == pytest.approx(1.524, rel=1e-3)
+    from vbi3d.solve.system import default_time_step
+
+    dt, what = default_time_step(sc.bridge, system.units, sc.analysis, system.tracks, sc.runs)
+    expected = min(1 / (20 * max(sc.bridge.frequencies)), 1 / (10 * v / 1.524),
+                   1 / (20 * system.units[0].model.natural_frequencies().max()))
+    assert dt == pytest.approx(expected, rel=1e-9)
+    assert dt > 0.5e-3 and not system.warnings  # the scenario's 1 ms is within twice dt
+    car27 = scenario("ktx-power-car")
+    s27 = build_system(car27.bridge, list(car27.tracks), list(car27.runs), car27.analysis)
+    dt27, what27 = default_time_step(car27.bridge, s27.units, car27.analysis, s27.tracks,
+                                     car27.runs)
+    f_contact = s27.units[0].model.natural_frequencies().max()
+    assert "contact springs" in what27 and dt27 == pytest.approx(1 / (10 * f_contact))
+    assert dt27 < 0.5e-3 and "coarse" in s27.warnings[0]  # 1 ms misses the contact modes
