@@ -205,10 +205,15 @@ def test_wheel_unloading():
 
 
 def test_prudhomme_lateral_axle_force():
-    """Limit 10 kN + P0/3 with P0 = 2 Q0 = 160 kN: 63.33 kN (tolerance 1 N)."""
+    """Limit 10 kN + P0/3 with P0 = 2 Q0 = 160 kN: 63.33 kN (tolerance 1 N).  The value is
+    (sum Y)_2m by default: the 2 m mean (29 steps at 250 km/h) lowers the 0.3 s wide pulse
+    by under 2 %; ``window_m=None`` gives its instantaneous peak."""
     ok = ck.lateral_axle_force(make_result(sum_y=40e3))
     assert ok.limit == pytest.approx(10e3 + 160e3 / 3, abs=1.0)
-    assert ok.passed and ok.value == pytest.approx(40e3, rel=1e-6)
+    assert ok.passed and ok.value == pytest.approx(40e3, rel=0.02) and ok.value < 40e3
+    assert "2 m sliding mean" in ok.note
+    inst = ck.lateral_axle_force(make_result(sum_y=40e3), window_m=None)
+    assert inst.value == pytest.approx(40e3, rel=1e-6) and "instantaneous" in inst.note
     assert not ck.lateral_axle_force(make_result(sum_y=70e3)).passed
     assert ck.lateral_axle_force(make_result(sum_y=70e3), alpha=0.85).limit < ok.limit
 

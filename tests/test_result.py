@@ -1,6 +1,7 @@
 """Result helpers: car bodies of single and articulated vehicles."""
 
 import numpy as np
+import pytest
 
 from vbi3d.solve.result import Result, car_bodies
 
@@ -43,27 +44,46 @@ def test_scenario_variations_follow_in_its_data():
     assert d["train"][0]["speed_kmh"] == 100.0  # the original dict is untouched
 
 
-def test_lateral_wheel_rail_displacement_of_contact_springs():
-    """Cars with wheelset DOFs record the wheel - rail lateral displacement at their lateral
-    contact springs; the lateral force on the rail is that spring's k_y times it (no contact
-    damping), exactly, and the summary and sweeps report its maximum."""
+@pytest.mark.parametrize("lateral_contact", ["spring", "creep"])
+def test_lateral_wheel_rail_displacement_of_contact_springs(lateral_contact):
+    """Cars with wheelset DOFs record the wheel - rail lateral displacement g at their lateral
+    contacts, and the summary and sweeps report its maximum.  The lateral force on the rail
+    is k_y g for a spring contact (no contact damping), and k_y g + (f22 / V) dg/dt for creep
+    contact.  With Newmark's gamma = 1/2 the wheels' mean velocity over a step is exactly
+    their (u[n+1] - u[n]) / dt; the rail's velocity is the exact derivative of its motion,
+    whose step mean differs from the difference quotient by O(dt^2 d3r/dt3) (measured 6e-6
+    of the peak force here), hence the 1e-4 tolerance of the creep identity."""
     import vbi3d
     from vbi3d.vehicle.library import load_vehicle
 
+    speed = 200.0 / 3.6
     d = {
         "bridge": {"n_modes": 4, "beam": {"spans_m": [20.0], "elements_per_span": 8, "section": {
             "E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 5.0, "Iy_m4": 4.0, "Iz_m4": 10.0,
             "J_m4": 4.0, "mass_kg_per_m": 1.5e4, "polar_mass_kgm2_per_m": 1.0e5}}},
         "track": [{"name": "T1", "eccentricity_m": 1.0, "height_m": 1.0, "rail_length_m": 0.8}],
-        "train": [{"model": "ktx-power-car", "speed_kmh": 200.0, "hunting_amplitude_m": 2e-3}],
+        "train": [{"model": "ktx-power-car", "speed_kmh": 200.0, "hunting_amplitude_m": 2e-3,
+                   "parameters": {"lateral_contact": lateral_contact}}],
         "analysis": {"free_vibration_s": 0.0},
         "output": {"sections_m": [10.0]},
     }
     r = vbi3d.run(d)
-    ky = next(c.k for c in load_vehicle("ktx-power-car").contacts if c.direction == "y")
+    model = load_vehicle("ktx-power-car", {"lateral_contact": lateral_contact})
+    lateral = next(c for c in model.contacts if c.direction == "y")
     gap, force = r["contact/lateral_gap"], r["contact/lateral"]
     assert gap.shape == force.shape and np.abs(gap).max() > 1e-6
-    np.testing.assert_allclose(force, ky * gap, atol=1e-6 * np.abs(force).max())
+    scale = np.abs(force).max()
+    if lateral_contact == "spring":
+        assert lateral.creep == 0.0
+        np.testing.assert_allclose(force, lateral.k * gap, atol=1e-6 * scale)
+    else:
+        assert 5e6 < lateral.creep < 15e6  # Kalker f22 of a ~80 kN wheel
+        assert lateral.k < 1e5  # gravitational stiffness only: far softer than Hertz
+        damper = (force - lateral.k * gap)[1:]  # step 0 holds the static forces only
+        dt = np.diff(r.time)[1:, None]
+        np.testing.assert_allclose(0.5 * (damper[1:] + damper[:-1]),
+                                   lateral.creep / speed * np.diff(gap[1:], axis=0) / dt,
+                                   atol=1e-4 * scale)
     assert r.summary()["max_wheel_rail_lateral_m"] == np.abs(gap).max()
 
 

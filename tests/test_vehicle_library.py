@@ -8,8 +8,8 @@ import pytest
 from vbi3d.cli import main
 from vbi3d.config import InputError
 from vbi3d.units import G
-from vbi3d.vehicle import list_models, load_train, load_vehicle
-from vbi3d.vehicle.templates import hertz_stiffness
+from vbi3d.vehicle import Train, list_models, load_train, load_vehicle
+from vbi3d.vehicle.templates import hertz_stiffness, kalker_f22
 
 MODELS = list_models()
 ALL = [("vehicles", n) for n in MODELS["vehicles"]] + [("trains", n) for n in MODELS["trains"]]
@@ -48,24 +48,57 @@ def test_fatigue_trains(typ):
 
 
 def test_car27_contacts_are_linearised_hertz():
-    """car27 contact springs: k = 3/(2 Gc) P0^(1/3), Gc = 4.57e-8 R^-0.149 (Zhai [K]) at the
-    static wheel load P0; lateral = vertical (assumed); 8 vertical one-sided, 8 lateral."""
+    """car27 contacts at the static wheel load P0: vertical springs k = 3/(2 Gc) P0^(1/3),
+    Gc = 4.57e-8 R^-0.149 (Zhai [K]), one-sided; lateral (default "creep") the gravitational
+    stiffness P0 lambda / b0 and Kalker's f22 as a creep coefficient; lateral "spring" as
+    stiff as the vertical one.  8 vertical, 8 lateral."""
+    for lateral_contact in ("creep", "spring"):
+        v = load_vehicle("ktx-power-car", {"lateral_contact": lateral_contact})
+        P0 = v.static_axle_loads()[0] / 2
+        kz = 1.5 / (4.57e-8 * 0.46**-0.149) * P0 ** (1 / 3)
+        assert hertz_stiffness(P0, 0.46) == pytest.approx(kz, rel=1e-12)
+        vert = [c for c in v.contacts if c.direction == "z"]
+        lat = [c for c in v.contacts if c.direction == "y"]
+        assert len(vert) == len(lat) == 8
+        assert all(c.one_sided for c in vert) and not any(c.one_sided for c in lat)
+        for c in v.contacts:
+            assert c.rail == f"axle{c.axle + 1}.{c.side}.{c.direction}"
+            assert c.w[v.index(c.rail)] == -1.0
+        for c in vert:
+            assert c.k == pytest.approx(kz, rel=1e-9) and c.creep == 0.0
+        for c in lat:
+            if lateral_contact == "spring":
+                assert c.k == pytest.approx(kz, rel=1e-9) and c.creep == 0.0
+            else:
+                assert c.k == pytest.approx(P0 * 0.05 / v.b0[c.axle], rel=1e-9)
+                assert c.creep == pytest.approx(kalker_f22(P0, 0.46, 0.3), rel=1e-12)
+        # static compression of each vertical contact spring carries the wheel load
+        u = v.static_state()
+        for c in vert:
+            assert -c.k * (c.w @ u) == pytest.approx(P0, rel=1e-9)
+
+
+def test_kalker_f22_and_creep_damping_at_speed():
+    """f22 = G a b C22 grows as the patch area, N^(2/3), and lies in the 6-12 MN quoted for an
+    80 kN wheel; at speed V each lateral creep contact adds the damper (f22 / V) w w^T to C,
+    once (at_speed is idempotent), and identical units stay one object in a train."""
+    f80 = kalker_f22(80e3, 0.46, 0.3)
+    assert 6e6 < f80 < 12e6
+    assert kalker_f22(160e3, 0.46, 0.3) / f80 == pytest.approx(2 ** (2 / 3), rel=1e-12)
     v = load_vehicle("ktx-power-car")
-    P0 = v.static_axle_loads()[0] / 2
-    kz = 1.5 / (4.57e-8 * 0.46**-0.149) * P0 ** (1 / 3)
-    assert hertz_stiffness(P0, 0.46) == pytest.approx(kz, rel=1e-12)
-    vert = [c for c in v.contacts if c.direction == "z"]
-    lat = [c for c in v.contacts if c.direction == "y"]
-    assert len(vert) == len(lat) == 8
-    assert all(c.one_sided for c in vert) and not any(c.one_sided for c in lat)
+    speed = 50.0
+    fast = v.at_speed(speed)
+    expected = v.C.toarray()
     for c in v.contacts:
-        assert c.k == pytest.approx(kz, rel=1e-9)
-        assert c.rail == f"axle{c.axle + 1}.{c.side}.{c.direction}"
-        assert c.w[v.index(c.rail)] == -1.0
-    # static compression of each vertical contact spring carries the wheel load
-    u = v.static_state()
-    for c in vert:
-        assert -c.k * (c.w @ u) == pytest.approx(P0, rel=1e-9)
+        expected += c.creep / speed * np.outer(c.w, c.w)
+    np.testing.assert_allclose(fast.C.toarray(), expected, rtol=1e-12, atol=1e-9)
+    assert all(c.creep == 0.0 for c in fast.contacts)
+    assert fast.at_speed(2 * speed) is fast
+    np.testing.assert_array_equal(fast.K.toarray(), v.K.toarray())
+    t = load_train("ice3-8car", dimension="3d")
+    assert t.at_speed(speed) is t  # rail-following cars (car15): nothing speed dependent
+    pair = Train("two power cars", (v, v), (0.0, 1.0)).at_speed(speed)
+    assert pair.units[0] is pair.units[1] and pair.units[0].C.nnz == fast.C.nnz
 
 
 def test_parameter_override_and_errors():

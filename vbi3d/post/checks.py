@@ -508,13 +508,15 @@ def wheel_unloading(result, *, limit: float = 0.6, window_m: float | None = None
                 note=how)
 
 
-def lateral_axle_force(result, *, alpha: float = 1.0, window_m: float | None = None
+def lateral_axle_force(result, *, alpha: float = 1.0, window_m: float | None = 2.0
                        ) -> CheckRow | None:
     """Max |sum Y| per axle vs Prud'homme alpha (10 kN + P0/3) [K], P0 the static axle load.
 
     Axles are the wheel names without their ".left.z" / ".right.z" ending; alpha = 1.0
     (locomotives, passenger vehicles), 0.85 (freight wagons).  The governing axle is the one
-    with the smallest margin.
+    with the smallest margin.  The limit is defined for (sum Y)_2m, the 2 m sliding mean of
+    the track-shifting force (UIC 518 / EN 14363, standards.md 5.2), hence the default
+    ``window_m = 2``; ``None`` takes instantaneous peaks.
     """
     w = _wheels(result)
     if w is None or w[3] is None:
@@ -582,7 +584,11 @@ def check_result(result, *, track_type: str = "ballasted", comfort_level: str = 
                  prudhomme_alpha: float = 1.0, sperling_limit: float = 3.0,
                  n_mv_limit: float = 2.0, lift_limit: float = 0.0,
                  window_m: float | None = None, twist_gauge: float = 1.435) -> CheckTable:
-    """Run every check the result's data allow; the others are listed in ``skipped``."""
+    """Run every check the result's data allow; the others are listed in ``skipped``.
+
+    ``window_m``: sliding mean over that length of track [m] for Y/Q, dQ/Q0 and sum Y;
+    default instantaneous peaks for Y/Q and dQ/Q0, and the criterion's own 2 m for sum Y.
+    """
     table = CheckTable(run_finished=result.status in ("finished", ""))
     if not table.run_finished:
         table.notes.append(f"the run did not finish ({result.status}: {result.message}); "
@@ -606,7 +612,8 @@ def check_result(result, *, track_type: str = "ballasted", comfort_level: str = 
         ("wheel unloading dQ/Q0", "no contact/vertical with static loads",
          lambda: wheel_unloading(result, limit=unloading_limit, window_m=window_m)),
         ("lateral axle force (Prud'homme)", "needs contact/lateral per wheel (3D)",
-         lambda: lateral_axle_force(result, alpha=prudhomme_alpha, window_m=window_m)),
+         lambda: lateral_axle_force(result, alpha=prudhomme_alpha,
+                                    window_m=2.0 if window_m is None else window_m)),
         ("wheel lift", "no contact/lifted in the result",
          lambda: wheel_lift(result, limit=lift_limit)),
     )

@@ -31,7 +31,8 @@ def register(sub) -> None:
                    help="line speed for the twist limit [km/h] (default: the run's train speed)")
     p.add_argument("--window-m", type=float, default=None,
                    help="sliding mean over this length of track for Y/Q, dQ/Q0 and sum Y "
-                        "[m] (UIC 518: 2); default: instantaneous peaks")
+                        "[m] (UIC 518: 2); default: instantaneous peaks of Y/Q and dQ/Q0, "
+                        "the 2 m mean that defines Prud'homme's (sum Y)_2m")
     p.set_defaults(func=_check)
 
 

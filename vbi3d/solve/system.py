@@ -243,6 +243,8 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
     t_end = 0.0
     dof_names = []
     n_dofs = 0
+    # speed-dependent vehicle terms (creep dampers f22 / V) are fixed once per run
+    runs = [replace(run, train=run.train.at_speed(run.speed)) for run in runs]
     for r, run in enumerate(runs):
         k = names.index(run.track)
         track = tracks[k]

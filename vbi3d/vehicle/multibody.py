@@ -32,7 +32,7 @@ Example
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -168,6 +168,10 @@ class Contact:
         True if the contact transmits compression only (vertical contact).
     rail : str
         Name of the rail input the spring acts on (``"axle1.left.z"``; ``"axle1.z"`` in 2D).
+    creep : float
+        Linear creep coefficient [N] (force per unit creepage, Kalker's f22 for lateral
+        contact): the creep force ``-creep (w @ v) / V`` is a viscous damper whose coefficient
+        ``creep / V`` depends on the speed V, so it enters C in :meth:`VehicleModel.at_speed`.
     """
 
     axle: int
@@ -178,6 +182,7 @@ class Contact:
     w: np.ndarray
     one_sided: bool = True
     rail: str = ""
+    creep: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -290,6 +295,28 @@ class VehicleModel:
         for key, value in row.items():
             out[names.index(key)] += value
         return out
+
+    def at_speed(self, speed: float) -> VehicleModel:
+        """This model rolling at ``speed`` [m/s]: each creep contact becomes a viscous damper.
+
+        Linear creep theory gives a lateral creep force ``-f22 (y_w' - y_r') / V`` for a wheel
+        without yaw (creepage = lateral slip velocity / rolling speed), i.e. a damper
+        ``f22 / V`` between wheel and rail.  Returns ``self`` when there is nothing to add;
+        the result has no creep left, so applying it twice changes nothing.
+        """
+        creeping = [c for c in self.contacts if c.creep]
+        if not creeping:
+            return self
+        if not speed > 0:
+            raise ValueError(f"{self.name}: creep contacts need a speed > 0, got {speed} m/s")
+        C = self.C.toarray()
+        contacts = []
+        for c in self.contacts:
+            if c.creep:
+                C += (c.creep / speed) * np.outer(c.w, c.w)
+                c = replace(c, c=c.c + c.creep / speed, creep=0.0)
+            contacts.append(c)
+        return replace(self, C=_sparse(C), contacts=tuple(contacts))
 
     # -- statics and modes (rails fixed) -----------------------------------------------------
     def static_displacement(self) -> np.ndarray:
@@ -434,7 +461,7 @@ class Assembly:
         self.axles: list[float] = []
         self.b0: list[float] = []
         self.elements: list[Element] = []
-        self.contacts: list[tuple[Element, int, str, bool]] = []
+        self.contacts: list[tuple[Element, int, str, bool, float]] = []
         self.loads: list[tuple[Point, str, float]] = []
 
     # -- items -------------------------------------------------------------------------------
@@ -511,13 +538,18 @@ class Assembly:
         return el
 
     def contact(self, wheel: Point, axle: int, side: str, direction: str, *, k: float,
-                c: float = 0.0, one_sided: bool | None = None, name: str = "") -> Element:
-        """Wheel-rail spring between a wheel point and the rail; listed in ``contacts``."""
+                c: float = 0.0, one_sided: bool | None = None, name: str = "",
+                creep: float = 0.0) -> Element:
+        """Wheel-rail spring between a wheel point and the rail; listed in ``contacts``.
+
+        ``creep`` [N] is a linear creep coefficient: a damper ``creep / V`` added at the
+        running speed V (:meth:`VehicleModel.at_speed`).
+        """
         el = self.spring_damper(wheel, self.rail_point(axle, side), direction, k=k, c=c,
                                 name=name or f"contact.axle{axle + 1}.{side}.{direction}")
         if one_sided is None:
             one_sided = direction == "z"
-        self.contacts.append((el, axle, side, one_sided))
+        self.contacts.append((el, axle, side, one_sided, float(creep)))
         return el
 
     def point_load(self, point: Point, direction: str, force: float) -> None:
@@ -581,8 +613,9 @@ class Assembly:
         C = np.zeros((nq, nq))
         kept: list[Element] = []
         rows: dict[int, np.ndarray] = {}
+        creeping = {id(el) for el, *_, creep in self.contacts if creep}
         for el in self.elements:
-            if el.k == 0.0 and el.c == 0.0:
+            if el.k == 0.0 and el.c == 0.0 and id(el) not in creeping:
                 continue
             w = dense(self._row(el.first, el.direction, kin)) - dense(
                 self._row(el.second, el.direction, kin))
@@ -594,8 +627,8 @@ class Assembly:
             rows[id(el)] = w
         contacts = tuple(
             Contact(axle, side, el.direction, el.k, el.c, rows[id(el)], one_sided,
-                    next(iter(self._row(el.second, el.direction, kin))))
-            for el, axle, side, one_sided in self.contacts if id(el) in rows
+                    next(iter(self._row(el.second, el.direction, kin))), creep)
+            for el, axle, side, one_sided, creep in self.contacts if id(el) in rows
         )
         mass = sum(b.mass for b in self.bodies.values())
         mass -= sum(f for _, d, f in self.loads if d == "z") / G

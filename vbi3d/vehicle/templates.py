@@ -26,6 +26,7 @@ per bogie, both sides together), as the sources give them.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -43,6 +44,7 @@ __all__ = [
     "build_vehicle",
     "register_template",
     "hertz_stiffness",
+    "kalker_f22",
     "MovingLoad",
     "SprungMass",
     "Car3Dof",
@@ -93,6 +95,22 @@ def build_vehicle(template: str, parameters: Table | dict | object, *, dimension
                                                                         "parameters")
         p = read_params(t.params, table)
     return t.build(p, dimension, name or template)
+
+
+def kalker_f22(wheel_load: float, wheel_radius: float, rail_radius: float = 0.3, *,
+               E: float = 2.1e11, nu: float = 0.25) -> float:
+    """Kalker's linear lateral creep coefficient f22 = G a b C22 of one wheel [N].
+
+    The contact patch is taken as circular, of the Hertz radius for the equivalent radius
+    sqrt(R_wheel R_rail) (Johnson, Contact Mechanics, 4.2): c^3 = 3 N R_e / (4 E*), E* =
+    E / (2 (1 - nu^2)), a b = c^2.  C22 = 3.67 is Kalker's coefficient for a/b = 1 and
+    nu = 0.25 [K]; G = E / (2 (1 + nu)).  An 80 kN wheel (R = 0.46 m on a 0.3 m rail head)
+    gets about 10 MN, within the 6-12 MN quoted for such wheels.
+    """
+    e_star = E / (2.0 * (1.0 - nu**2))
+    r_e = math.sqrt(wheel_radius * rail_radius)
+    c2 = (3.0 * max(wheel_load, 0.0) * r_e / (4.0 * e_star)) ** (2.0 / 3.0)
+    return E / (2.0 * (1.0 + nu)) * c2 * 3.67
 
 
 def hertz_stiffness(wheel_load: float, wheel_radius: float) -> float:
@@ -296,9 +314,21 @@ class _Running:
     wheel_radius_m: float = param(0.46, positive=True, doc="wheel radius, for Hertz (car27) [m]")
     contact_kz_N_m: float = param(0.0, doc="vertical wheel-rail stiffness per wheel; "
                                             "0: linearised Hertz at the static load [N/m]")
-    contact_ky_N_m: float = param(0.0, doc="lateral wheel-rail stiffness per wheel; "
-                                            "0: same as vertical (assumed) [N/m]")
+    contact_ky_N_m: float = param(0.0, doc="lateral wheel-rail stiffness per wheel; 0: the "
+                                            "gravitational stiffness Q0 conicity / b0 with "
+                                            "creep contact, the vertical one with spring [N/m]")
     contact_c_Ns_m: float = param(0.0, doc="wheel-rail damping per wheel and direction [N s/m]")
+    lateral_contact: str = param("creep", choices=("creep", "spring"),
+                                 doc='"creep": linear lateral creep force f22 x slip velocity / V '
+                                     '(a damper f22 / V) and gravitational stiffness; "spring": '
+                                     "a lateral spring contact_ky_N_m (stiff: an upper bound)")
+    creep_f22_N: float = param(0.0, doc="Kalker lateral creep coefficient per wheel; 0: from "
+                                        "the Hertz contact at the static wheel load [N]")
+    conicity: float = param(0.05, positive=True, doc="equivalent conicity, for the gravitational stiffness "
+                                      "(assumed typical 0.05) [-]")
+    rail_head_radius_m: float = param(0.3, positive=True,
+                                      doc="transverse radius of the rail head, for the contact "
+                                          "patch of f22 (UIC 60: 0.3) [m]")
 
     def springs(self) -> _Springs:
         return _Springs(self.k1z_N_m, self.c1z_Ns_m, self.k1y_N_m, self.c1y_Ns_m,
@@ -365,10 +395,11 @@ def _bogie_car(asm: Assembly, geo: _Geometry, spr: _Springs, *, body, bogie, whe
 
 def _wheel_contacts(asm: Assembly, ws, contact) -> None:
     for side, s in (("left", 1.0), ("right", -1.0)):
-        kz, ky, c = contact(ws.axle, side)
+        kz, ky, c, creep = contact(ws.axle, side)
         at = (ws.position[0], s * ws.b0, 0.0)
         asm.contact(asm.point(ws, at), ws.axle, side, "z", k=kz, c=c)
-        asm.contact(asm.point(ws, at), ws.axle, side, "y", k=ky, c=c, one_sided=False)
+        asm.contact(asm.point(ws, at), ws.axle, side, "y", k=ky, c=c, one_sided=False,
+                    creep=creep)
 
 
 def _wheel_loads(model: VehicleModel) -> dict[tuple[int, str], float]:
@@ -386,13 +417,23 @@ def _wheel_loads(model: VehicleModel) -> dict[tuple[int, str], float]:
 
 
 def _contact_law(p, rigid: VehicleModel):
-    """Per-wheel (kz, ky, c): Hertz linearised at the static wheel load of the rigid model."""
+    """Per-wheel (kz, ky, c, creep) at the static wheel load Q0 of the rigid model.
+
+    Vertical: Hertz linearised at Q0.  Lateral, ``"creep"``: the creep force of a wheel that
+    does not yaw, -f22 (slip velocity) / V, plus the gravitational stiffness Q0 lambda / b0 of
+    coned wheels (the restoring force of the contact angles; it keeps the car centred at low
+    frequency); ``"spring"``: a lateral spring, by default as stiff as the vertical one.
+    """
     wheel = _wheel_loads(rigid)
 
     def law(axle: int, side: str):
-        kz = p.contact_kz_N_m or hertz_stiffness(wheel[axle, side], p.wheel_radius_m)
-        ky = p.contact_ky_N_m or kz
-        return kz, ky, p.contact_c_Ns_m
+        q0 = wheel[axle, side]
+        kz = p.contact_kz_N_m or hertz_stiffness(q0, p.wheel_radius_m)
+        if p.lateral_contact == "spring":
+            return kz, p.contact_ky_N_m or kz, p.contact_c_Ns_m, 0.0
+        ky = p.contact_ky_N_m or q0 * p.conicity / p.b0_m
+        f22 = p.creep_f22_N or kalker_f22(q0, p.wheel_radius_m, p.rail_head_radius_m)
+        return kz, ky, p.contact_c_Ns_m, f22
 
     return law
 

@@ -51,6 +51,18 @@ class Train:
         if len(dims) != 1:
             raise ValueError(f"train {self.name!r} mixes 2D and 3D units")
 
+    def at_speed(self, speed: float) -> Train:
+        """This train rolling at ``speed`` [m/s] (see :meth:`VehicleModel.at_speed`); units
+        that were one object stay one object, so the engine still sees them as identical."""
+        cache: dict[int, VehicleModel] = {}
+        for u in self.units:
+            if id(u) not in cache:
+                cache[id(u)] = u.at_speed(speed)
+        units = tuple(cache[id(u)] for u in self.units)
+        if all(a is b for a, b in zip(units, self.units, strict=True)):
+            return self
+        return Train(self.name, units, self.gaps, self.source)
+
     @classmethod
     def from_toml(cls, name_or_path, parameters: dict | None = None,
                   dimension: str = "3d") -> Train:
