@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from vbi3d.cli import main
-from vbi3d.config import InputError
+from vbi3d.config import InputError, load_toml
 from vbi3d.units import G
 from vbi3d.vehicle import Train, list_models, load_train, load_vehicle
-from vbi3d.vehicle.templates import hertz_stiffness, kalker_f22
+from vbi3d.vehicle.library import find_model
+from vbi3d.vehicle.templates import build_vehicle, hertz_stiffness, kalker_f22
 
 MODELS = list_models()
 ALL = [("vehicles", n) for n in MODELS["vehicles"]] + [("trains", n) for n in MODELS["trains"]]
@@ -136,3 +137,18 @@ def test_cli_models_show_json(capsys):
     assert "hslm-a1" in out and "ktx" in out
     assert main(["models", "show", "hslm-a4"]) == 0
     assert main(["models", "show", "no-such-train"]) == 2
+
+
+def test_wheelsets_switch_between_rail_following_and_contact():
+    """``wheelsets`` turns a car15 into a car27 and back: the same matrices as the other
+    template (and the articulated group keeps its 16N+11 / 10N+5 DOF counts)."""
+    for base, other, mode in (("car15", "car27", "dofs"), ("car27", "car15", "rail")):
+        params = load_toml(find_model("ice3-trailer-car"))["parameters"]
+        a = build_vehicle(base, dict(params, wheelsets=mode), dimension="3d", name="a")
+        b = build_vehicle(other, params, dimension="3d", name="b")
+        assert a.dof_names == b.dof_names and a.template == other
+        for A, B in ((a.M, b.M), (a.C, b.C), (a.K, b.K)):
+            np.testing.assert_array_equal(A.toarray(), B.toarray())
+    ktx = load_vehicle("ktx-articulated")
+    rigid = load_vehicle("ktx-articulated", {"wheelsets": "rail"})
+    assert ktx.n_dofs == 16 * 10 + 11 and rigid.n_dofs == 10 * 10 + 5

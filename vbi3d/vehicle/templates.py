@@ -326,6 +326,10 @@ class _Running:
                                         "the Hertz contact at the static wheel load [N]")
     conicity: float = param(0.05, positive=True, doc="equivalent conicity, for the gravitational stiffness "
                                       "(assumed typical 0.05) [-]")
+    wheelsets: str = param("", choices=("", "rail", "dofs"),
+                           doc='"rail": wheelsets follow the rail (no DOFs); "dofs": wheelsets '
+                               'y, z, roll on wheel-rail contacts; "": the template\'s own '
+                               '(car15: rail; car27, articulated: dofs)')
     rail_head_radius_m: float = param(0.3, positive=True,
                                       doc="transverse radius of the rail head, for the contact "
                                           "patch of f22 (UIC 60: 0.3) [m]")
@@ -453,15 +457,19 @@ def _car3d(p: Car3D, dimension: str, name: str, wheelset_dofs: bool,
 
 @register_template("car15", Car3D)
 def _car15(p: Car3D, dimension: str, name: str) -> VehicleModel:
-    """15-DOF 3D car: body and 2 bogies x (y, z, roll, pitch, yaw); wheelsets follow the rail."""
-    return _car3d(p, dimension, name, wheelset_dofs=False)
+    """15-DOF 3D car: body and 2 bogies x (y, z, roll, pitch, yaw); wheelsets follow the rail
+    (``wheelsets = "dofs"`` makes it a car27)."""
+    rigid = _car3d(p, dimension, name, wheelset_dofs=False)
+    if p.wheelsets != "dofs":
+        return rigid
+    return _car3d(p, dimension, name, wheelset_dofs=True, contact=_contact_law(p, rigid))
 
 
 @register_template("car27", Car3D)
 def _car27(p: Car3D, dimension: str, name: str) -> VehicleModel:
-    """27-DOF 3D car: car15 + 4 wheelsets (y, z, roll) on wheel-rail springs."""
-    rigid = _car3d(p, dimension, name, wheelset_dofs=False)
-    return _car3d(p, dimension, name, wheelset_dofs=True, contact=_contact_law(p, rigid))
+    """27-DOF 3D car: car15 + 4 wheelsets (y, z, roll) on wheel-rail contacts
+    (``wheelsets = "rail"`` makes it a car15)."""
+    return _car15(replace(p, wheelsets=p.wheelsets or "dofs"), dimension, name)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -487,9 +495,6 @@ class Articulated(_Running):
     c_TV_Ns_m: float = param(0.0, doc="vertical inter-car link damping [N s/m]")
     k_TH_N_m: float = param(0.0, doc="lateral inter-car link stiffness per articulation [N/m]")
     c_TH_Ns_m: float = param(0.0, doc="lateral inter-car link damping [N s/m]")
-    wheelsets: str = param("dofs", choices=("dofs", "rail"),
-                           doc='"dofs": wheelsets y, z, roll on contact springs (16N+11 DOFs);'
-                               ' "rail": wheelsets follow the rail (10N+5 DOFs)')
 
 
 def _articulated_asm(p: Articulated, dimension: str, wheelset_dofs: bool, contact=None):
