@@ -254,7 +254,7 @@ def _car27():
 
 
 def _over_dip(depth: float, contact_damping: float = 0.0, reference_loop: bool = False,
-              dt: float = 2e-4):
+              dt: float = 2e-4, hunting: float = 0.0):
     sc = Scenario.from_dict({
         "bridge": {"max_frequency_hz": 40.0, "damping_ratio": 0.02, "beam": {
             "spans_m": [15.0], "elements_per_span": 8, "section": dict(BOX, Iy_m4=4.0)}},
@@ -270,7 +270,8 @@ def _over_dip(depth: float, contact_damping: float = 0.0, reference_loop: bool =
         params = dict(load_toml(find_model("ice3-trailer-car"))["parameters"],
                       contact_c_Ns_m=contact_damping)
         car = build_vehicle("car27", params, dimension="3d", name="ice3-27-damped")
-    run = TrainRun(train=Train("car27", (car,)), track=track.name, speed=SPEED_LIFT, name="t")
+    run = TrainRun(train=Train("car27", (car,)), track=track.name, speed=SPEED_LIFT, name="t",
+                   hunting_amplitude=hunting, hunting_wavelength=3.0)
     sc = dataclasses.replace(sc, tracks=(track,), runs=(run,))
     if reference_loop:
         # the reference NumPy loop of engine.py (the compiled kernel, where there is one, is
@@ -282,6 +283,19 @@ def _over_dip(depth: float, contact_damping: float = 0.0, reference_loop: bool =
         res = vbi3d.run(sc)
     assert res.success, res.message
     return res
+
+
+@pytest.mark.parametrize("reference_loop", [False, True])
+def test_lifted_wheel_carries_no_lateral_creep_force(reference_loop):
+    """With the rails swaying (kinematic hunting, 2 mm over 3 m) the creep contacts carry
+    lateral force, except at a wheel that has lifted: no normal load, no creep force."""
+    res = _over_dip(0.010, hunting=2e-3, reference_loop=reference_loop)
+    lifted = res["contact/lifted"]
+    wheels = [str(n) for n in res["contact/wheel_names"]]
+    lateral = {str(n): j for j, n in enumerate(res["contact/lateral_names"])}
+    y = res["contact/lateral"][:, [lateral[n[:-2] + ".y"] for n in wheels]]
+    assert lifted.any() and np.abs(y[~lifted]).max() > 1e3
+    assert np.all(y[lifted] == 0.0)
 
 
 def test_wheel_lifts_over_a_deep_dip():

@@ -441,7 +441,8 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
     """Fill the step matrices of a unit (eqs. 1-2 of the module docstring).
 
     ``open_mask``: indices of its contacts that are open (wheel lifted): their springs and
-    dampers are taken out of K and C.
+    dampers are taken out of K and C, and so is the lateral contact of the same wheel (a
+    lifted wheel carries no creep force either).
     """
     key = (interaction, tuple(open_mask))
     if key in unit._cache:
@@ -452,10 +453,11 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
     model = unit.model
     n, nr = model.n_dofs, model.n_rail
     M, C, K = (A.toarray() for A in (model.M, model.C, model.K))
-    for j in open_mask:
-        c = model.contacts[j]
-        K -= c.k * np.outer(c.w, c.w)
-        C -= c.c * np.outer(c.w, c.w)
+    lifted = {(model.contacts[j].axle, model.contacts[j].side) for j in open_mask}
+    for c in model.contacts:
+        if (c.axle, c.side) in lifted:
+            K -= c.k * np.outer(c.w, c.w)
+            C -= c.c * np.outer(c.w, c.w)
     g = np.asarray(model.gravity, dtype=float)
     c0, c1, *_ = nm.c
     static = model.static_rail_forces()
