@@ -76,10 +76,11 @@ def _locate(t_x0, t_len, k, nseg, x, s):
 
 
 @_njit
-def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_row0, p_nrow,
+def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
             row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives):
     """Sparse rail-level shapes at the points' positions: point p sees the p_n[p] modes
-    p_idx[p, :]; row w of it (one input class) has the values psi[w, :] (and derivatives).
+    p_idx[p, :]; its row k (one input class, k < p_nrow[p] <= 4) has the values psi[p, :, k]
+    (and derivatives).  Rows k >= p_nrow[p] stay zero.
 
     ``k_coef[c, s, a]`` holds the cubic of the a-th active mode of segment s for input class c
     (track, direction, lateral position and sign: the rail-level shape s_i psi_i)."""
@@ -92,75 +93,85 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
             continue
         na = t_nact[k, s]
         p_n[p] = na
+        inv_l = 1.0 / t_len[k, s]
+        nrow = p_nrow[p]
         for a in range(na):
             p_idx[p, a] = t_act[k, s, a]
-        inv_l = 1.0 / t_len[k, s]
-        for w in range(p_row0[p], p_row0[p] + p_nrow[p]):
-            c = row_class[w]
-            for a in range(na):
+            for w in range(nrow):
+                c = row_class[p, w]
                 c0, c1 = k_coef[c, s, a, 0], k_coef[c, s, a, 1]
                 c2, c3 = k_coef[c, s, a, 2], k_coef[c, s, a, 3]
-                psi[w, a] = c0 + xi * (c1 + xi * (c2 + xi * c3))
+                psi[p, a, w] = c0 + xi * (c1 + xi * (c2 + xi * c3))
                 if derivatives:
-                    dpsi[w, a] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) * inv_l
-                    ddpsi[w, a] = (2.0 * c2 + 6.0 * xi * c3) * (inv_l * inv_l)
+                    dpsi[p, a, w] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) * inv_l
+                    ddpsi[p, a, w] = (2.0 * c2 + 6.0 * xi * c3) * (inv_l * inv_l)
 
 
 @_njit
-def _row_dots(p_n, p_idx, p_row0, p_nrow, A, vec, out, buf):
-    """out[w] = A[w, :] . vec[active modes of w's point], for every row w: the active entries
-    are gathered once per point into buf, then each row is a contiguous dot product.  (Plain
-    2-D indexing here: a view per row cost more than the ~10 products it serves.)"""
+def _row_dots(p_n, p_idx, A, vec, out):
+    """out[4 p + k] = A[p, :, k] . vec[active modes of point p] for every point p and row k < 4
+    (zero for a point off the track, and for rows it does not have).
+
+    The four rows of a point are accumulated together, one active mode at a time (the mode's
+    value loaded once, four independent sums): no horizontal reduction per row, which for ~10
+    active modes cost more than the products (2.0 -> 1.2 us per pass on perf_ref)."""
     for p in range(p_n.shape[0]):
-        na = p_n[p]
-        for a in range(na):
-            buf[a] = vec[p_idx[p, a]]
-        w0 = p_row0[p]
-        for k in range(p_nrow[p]):
-            s = 0.0
-            for a in range(na):
-                s += A[w0 + k, a] * buf[a]
-            out[w0 + k] = s
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        for a in range(p_n[p]):
+            v = vec[p_idx[p, a]]
+            s0 += A[p, a, 0] * v
+            s1 += A[p, a, 1] * v
+            s2 += A[p, a, 2] * v
+            s3 += A[p, a, 3] * v
+        out[4 * p] = s0
+        out[4 * p + 1] = s1
+        out[4 * p + 2] = s2
+        out[4 * p + 3] = s3
 
 
 @_njit
-def _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                 r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf):
-    """Rail displacement, velocity and acceleration under every input for modal coordinates
-    q1 (eq. 3 of system.py and its time derivatives, convective terms included)."""
-    _row_dots(p_n, p_idx, p_row0, p_nrow, psi, q1, s0, buf)
+def _rail_motion(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
+                 s0, s1, s2, r, rd, ra, derivatives, au, n_au, u_nr, r_off):
+    """Rail displacement, velocity and acceleration under the inputs of the units au[:n_au]
+    for modal coordinates q1 (eq. 3 of system.py and its time derivatives, convective terms
+    included).  The other units' inputs are off the bridge: their rail motion is r0, rd0, ra0
+    whatever q1 is, set once per step."""
+    _row_dots(p_n, p_idx, psi, q1, s0)
     if derivatives:
-        _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, q1, s1, buf)
-        _row_dots(p_n, p_idx, p_row0, p_nrow, ddpsi, q1, s2, buf)
-    for i in range(in_row.shape[0]):
-        r[i] = s0[in_row[i]] + r0[i]
+        _row_dots(p_n, p_idx, dpsi, q1, s1)
+        _row_dots(p_n, p_idx, ddpsi, q1, s2)
+    for k in range(n_au):
+        e = au[k]
+        for i in range(r_off[e], r_off[e] + u_nr[e]):
+            r[i] = s0[in_row[i]] + r0[i]
     if derivatives:
-        for i in range(in_row.shape[0]):
-            w = in_row[i]
-            vx = in_vx[i]
-            rd[i] = c1 * s0[w] + vx * s1[w] + rd0[i]
-            ra[i] = c0 * s0[w] + 2.0 * c1 * vx * s1[w] + vx * vx * s2[w] + ra0[i]
+        for k in range(n_au):
+            e = au[k]
+            for i in range(r_off[e], r_off[e] + u_nr[e]):
+                w = in_row[i]
+                vx = in_vx[i]
+                rd[i] = c1 * s0[w] + vx * s1[w] + rd0[i]
+                ra[i] = c0 * s0[w] + 2.0 * c1 * vx * s1[w] + vx * vx * s2[w] + ra0[i]
 
 
 @_njit
-def _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf, buf):
+def _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off):
     """Qf = sum_i s_i psi_i P_i, summed per row first (inputs of one row share psi), then per
-    point into buf (contiguous), then scattered onto the point's active modes."""
+    point onto its active modes.  Only the units au[:n_au] have inputs on the bridge."""
     Prow[:] = 0.0
-    for i in range(in_row.shape[0]):
-        Prow[in_row[i]] += Pc[i]
+    for k in range(n_au):
+        e = au[k]
+        for i in range(r_off[e], r_off[e] + u_nr[e]):
+            Prow[in_row[i]] += Pc[i]
     Qf[:] = 0.0
     for p in range(p_n.shape[0]):
-        na = p_n[p]
-        for a in range(na):
-            buf[a] = 0.0
-        w0 = p_row0[p]
-        for k in range(p_nrow[p]):
-            f = Prow[w0 + k]
-            for a in range(na):
-                buf[a] += psi[w0 + k, a] * f
-        for a in range(na):
-            Qf[p_idx[p, a]] += buf[a]
+        f0, f1, f2, f3 = Prow[4 * p], Prow[4 * p + 1], Prow[4 * p + 2], Prow[4 * p + 3]
+        for a in range(p_n[p]):
+            Qf[p_idx[p, a]] += (psi[p, a, 0] * f0 + psi[p, a, 1] * f1 + psi[p, a, 2] * f2
+                                + psi[p, a, 3] * f3)
 
 
 @_njit
@@ -179,9 +190,10 @@ def _matvec_add(A, x, n, out, o):
 
 
 @_njit
-def _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc):
-    """P = P_h + H_r r (+ H_v r') (+ H_a r'') for every unit (eq. 2 of system.py)."""
-    for e in range(u_tab.shape[0]):
+def _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, au, n_au):
+    """P = P_h + H_r r (+ H_v r') (+ H_a r'') for the units au[:n_au] (eq. 2 of system.py)."""
+    for k in range(n_au):
+        e = au[k]
         t, o, nr = u_tab[e], r_off[e], u_nr[e]
         for a in range(nr):
             Pc[o + a] = Ph[o + a]
@@ -244,7 +256,7 @@ def _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             kb, two_zw,
             t_x0, t_len, t_nseg, t_act, t_nact, k_coef,
-            p_col, p_track, p_row0, p_nrow, row_class, in_row,
+            p_col, p_track, p_nrow, row_class, in_row,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off,
             m_flag, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, Sm, Hm,
@@ -256,7 +268,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     m = kb.shape[0]
     w = X.shape[1]
     nP = p_col.shape[0]
-    nW = row_class.shape[0]
+    nW = 4 * nP  # rows: four per point (rows a point does not have stay zero)
     nU = u_tab.shape[0]
     amax = t_act.shape[2]
     nmax = Kinv.shape[1]
@@ -264,14 +276,15 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     p_seg = np.full(nP, -1, dtype=np.int64)  # segment of each point at the previous step
     p_idx = np.zeros((nP, amax), dtype=np.int64)
     p_n = np.zeros(nP, dtype=np.int64)
-    psi = np.zeros((nW, amax))
-    dpsi = np.zeros((nW, amax))
-    ddpsi = np.zeros((nW, amax))
+    psi = np.zeros((nP, amax, 4))
+    dpsi = np.zeros((nP, amax, 4))
+    ddpsi = np.zeros((nP, amax, 4))
     s0 = np.zeros(nW)
     s1 = np.zeros(nW)
     s2 = np.zeros(nW)
     Prow = np.zeros(nW)
-    buf = np.zeros(amax)  # one point's active modes
+    au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
+    all_units = np.arange(nU)
     bm = np.empty(m)
     bc = np.empty(m)
     hist_b = np.empty(m)
@@ -303,10 +316,11 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     R1 = np.empty((w, m))
     R2 = np.empty((w, m))
     rhs = np.empty(m)
+    p0 = np.empty(w)
 
     for step in range(start, stop):
-        _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_row0,
-                p_nrow, row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives)
+        _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
+                row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives)
         for j in range(m):
             q, qd, qa = Q[step - 1, j], QD[step - 1, j], QA[step - 1, j]
             bm[j] = c0 * q + c2 * qd + c3 * qa
@@ -316,9 +330,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         for i in range(w):
             r0[i] = R_irr[step, i]
         if derivatives:  # rail velocity and acceleration at q = 0 (history and convection)
-            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bm, s0, buf)
-            _row_dots(p_n, p_idx, p_row0, p_nrow, psi, bc, s1, buf)
-            _row_dots(p_n, p_idx, p_row0, p_nrow, dpsi, bc, s2, buf)
+            _row_dots(p_n, p_idx, psi, bm, s0)
+            _row_dots(p_n, p_idx, psi, bc, s1)
+            _row_dots(p_n, p_idx, dpsi, bc, s2)
             for i in range(w):
                 wr = in_row[i]
                 rd0[i] = -s1[wr] + RD_irr[step, i]
@@ -329,6 +343,33 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             vc[k] = c1 * uu + c4 * vv + c5 * aa
         _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
                         ph_nnz, ph_col, ph_val, vm, vc, z, wv, hu, Ph)
+        # units with no input on the bridge: their rail motion is the irregularity's whatever
+        # q is, so their forces are fixed for the step: computed once here (the same products
+        # as in the iteration), left out of it, and their share of the convergence test's
+        # scales (max |P|, max |r|) taken here
+        for i in range(w):
+            r[i] = r0[i]
+            rd[i] = rd0[i]
+            ra[i] = ra0[i]
+        _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, all_units, nU)
+        n_au = 0
+        n_off = nU
+        Pmax0, rmax0 = 1.0, 1e-9
+        for e in range(nU):
+            on = False
+            for i in range(r_off[e], r_off[e] + u_nr[e]):
+                if p_n[in_row[i] >> 2] > 0:
+                    on = True
+                    break
+            if on:
+                au[n_au] = e
+                n_au += 1
+            else:
+                n_off -= 1
+                au[n_off] = e
+                for i in range(r_off[e], r_off[e] + u_nr[e]):
+                    Pmax0 = max(Pmax0, abs(Pc[i]))
+                    rmax0 = max(rmax0, abs(r[i]))
 
         # -- the wheel-rail compatibility loop --------------------------------------------
         iters = 0
@@ -339,32 +380,32 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             R1[:, :] = 0.0
             R2[:, :] = 0.0
             for p in range(nP):
-                for wr in range(p_row0[p], p_row0[p] + p_nrow[p]):
+                for k in range(p_nrow[p]):
                     for i in range(w):  # (direct coupling: small problems, clarity first)
-                        if in_row[i] != wr:
+                        if in_row[i] != 4 * p + k:
                             continue
                         vx = in_vx[i]
                         for a in range(p_n[p]):
                             j = p_idx[p, a]
-                            ps, dp, ddp = psi[wr, a], dpsi[wr, a], ddpsi[wr, a]
+                            ps, dp, ddp = psi[p, a, k], dpsi[p, a, k], ddpsi[p, a, k]
                             Psi[i, j] = ps
                             R1[i, j] = c1 * ps + vx * dp
                             R2[i, j] = c0 * ps + 2.0 * c1 * vx * dp + vx * vx * ddp
             G[:, :] = 0.0
             for i in range(w):
-                Pc[i] = Ph[i]
+                p0[i] = Ph[i]
             for e in range(nU):
                 t, nr, o = u_tab[e], u_nr[e], r_off[e]
                 for a in range(nr):
                     for b in range(nr):
                         hr, hv, ha = Hm[t, 0, a, b], Hm[t, 1, a, b], Hm[t, 2, a, b]
-                        Pc[o + a] += hr * r0[o + b] + hv * rd0[o + b] + ha * ra0[o + b]
+                        p0[o + a] += hr * r0[o + b] + hv * rd0[o + b] + ha * ra0[o + b]
                         for j in range(m):
                             G[o + a, j] += hr * Psi[o + b, j] + hv * R1[o + b, j] + ha * R2[o + b, j]
             for j in range(m):
                 acc = hist_b[j]
                 for i in range(w):
-                    acc += Psi[i, j] * Pc[i]
+                    acc += Psi[i, j] * p0[i]
                 rhs[j] = acc
             A[:, :] = -(Psi.T @ G)
             for j in range(m):
@@ -377,22 +418,25 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         fresh = False  # r, rd, ra and Pc belong to the accepted q1
         while not converged:
             iters += 1
-            _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                         r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf)
-            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
-            _modal_forces(p_n, p_idx, p_row0, p_nrow, psi, in_row, Pc, Prow, Qf, buf)
+            _rail_motion(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
+                         s0, s1, s2, r, rd, ra, derivatives, au, n_au, u_nr, r_off)
+            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, au, n_au)
             if not feedback:  # moving loads: the forces do not depend on the bridge
+                _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
                 for j in range(m):
                     q1[j] = (Qf[j] + hist_b[j]) / kb[j]
                 converged = True
                 break
             if have_prev:
-                dP, Pmax, dr, rmax = 0.0, 1.0, 0.0, 1e-9
-                for i in range(w):
-                    dP = max(dP, abs(Pc[i] - Pp[i]))
-                    Pmax = max(Pmax, abs(Pc[i]))
-                    dr = max(dr, abs(r[i] - rp[i]))
-                    rmax = max(rmax, abs(r[i]))
+                # (the units off the bridge change nothing: their share is in Pmax0, rmax0)
+                dP, Pmax, dr, rmax = 0.0, Pmax0, 0.0, rmax0
+                for k in range(n_au):
+                    e = au[k]
+                    for i in range(r_off[e], r_off[e] + u_nr[e]):
+                        dP = max(dP, abs(Pc[i] - Pp[i]))
+                        Pmax = max(Pmax, abs(Pc[i]))
+                        dr = max(dr, abs(r[i] - rp[i]))
+                        rmax = max(rmax, abs(r[i]))
                 resid = max(dP / Pmax, dr / rmax)
                 if resid <= tol:
                     converged = True
@@ -400,6 +444,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                     break
             if iters >= max_iter:
                 break
+            # (modal forces only now: the pass that shows convergence does not need them)
+            _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
             for j in range(m):
                 res[j] = (Qf[j] + hist_b[j]) / kb[j] - q1[j]
             if have_prev:  # Aitken's dynamic relaxation factor
@@ -414,9 +460,11 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             for j in range(m):
                 res_prev[j] = res[j]
                 q1[j] += omega_r * res[j]
-            for i in range(w):
-                Pp[i] = Pc[i]
-                rp[i] = r[i]
+            for k in range(n_au):
+                e = au[k]
+                for i in range(r_off[e], r_off[e] + u_nr[e]):
+                    Pp[i] = Pc[i]
+                    rp[i] = r[i]
             have_prev = True
         if not converged:
             return NOT_CONVERGED, step, resid
@@ -424,9 +472,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # rail motion and forces of the accepted q1 (the rail rates only where a unit
             # feels them: otherwise rd, ra enter nothing below); the iteration leaves them
             # computed when it stops on the convergence test, as q1 is not moved after it
-            _rail_motion(p_n, p_idx, p_row0, p_nrow, psi, dpsi, ddpsi, in_row, in_vx, q1, c0,
-                         c1, r0, rd0, ra0, s0, s1, s2, r, rd, ra, derivatives, buf)
-            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc)
+            _rail_motion(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0,
+                         ra0, s0, s1, s2, r, rd, ra, derivatives, au, n_au, u_nr, r_off)
+            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, au, n_au)
         _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
@@ -536,9 +584,24 @@ def _input_classes(system, t_coef, act, nact):
     return in_class, k_coef
 
 
+@_njit
+def _same_columns(X, rep):
+    """same[i]: column i of X equals column rep[i] at every row (row by row: no copies)."""
+    same = np.ones(X.shape[1], dtype=np.bool_)
+    for t in range(X.shape[0]):
+        for i in range(X.shape[1]):
+            if X[t, i] != X[t, rep[i]]:
+                same[i] = False
+    return same
+
+
 def _points(system, in_class):
     """Group the rail inputs into points (same track, same x at every step: the inputs of one
-    axle) and, within a point, into rows (same class, hence the same rail-level shape)."""
+    axle) and, within a point, into rows (same class, hence the same rail-level shape).
+
+    A point has at most four rows (the kernel evaluates a point's rows together, four at a
+    time); one with more classes is split into several points at the same x. Row k of point
+    p is row 4 p + k."""
     X = system.x
     groups = {}  # (track, vx, x at the first and last step) -> inputs
     for i in range(system.n_inputs):
@@ -548,27 +611,29 @@ def _points(system, in_class):
     rep = np.zeros(system.n_inputs, dtype=np.int64)
     for g in groups.values():
         rep[g] = g[0]
-    same = np.ones(system.n_inputs, dtype=bool)  # the same x at every step
-    for b in range(0, len(X), 512):  # (in blocks: no temporary the size of X)
-        same &= np.all(X[b:b + 512] == X[b:b + 512, rep], axis=0)
+    same = _same_columns(np.ascontiguousarray(X), rep)  # the same x at every step
     members = []
     for g in groups.values():
         members += [[i for i in g if same[i]]] + [[i] for i in g if not same[i]]
     members.sort(key=lambda g: g[0])
-    p_col, p_track, p_row0, p_nrow, row_class = [], [], [], [], []
+    p_col, p_track, p_nrow, row_class = [], [], [], []
     in_row = np.zeros(system.n_inputs, dtype=np.int64)
     for g in members:
-        p_col.append(g[0])
-        p_track.append(system.input_track[g[0]])
-        p_row0.append(len(row_class))
         classes = list(dict.fromkeys(int(in_class[i]) for i in g))
-        p_nrow.append(len(classes))
-        for i in g:
-            in_row[i] = len(row_class) + classes.index(int(in_class[i]))
-        row_class += classes
+        for c0 in range(0, len(classes), 4):
+            part = classes[c0:c0 + 4]
+            p = len(p_col)
+            p_col.append(g[0])
+            p_track.append(system.input_track[g[0]])
+            p_nrow.append(len(part))
+            row_class.append(part + [0] * (4 - len(part)))
+            for i in g:
+                c = int(in_class[i])
+                if c in part:
+                    in_row[i] = 4 * p + part.index(c)
     as_int = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
-    return dict(p_col=as_int(p_col), p_track=as_int(p_track), p_row0=as_int(p_row0),
-                p_nrow=as_int(p_nrow), row_class=as_int(row_class), in_row=in_row)
+    return dict(p_col=as_int(p_col), p_track=as_int(p_track), p_nrow=as_int(p_nrow),
+                row_class=np.array(row_class, dtype=np.int64).reshape(-1, 4), in_row=in_row)
 
 
 class _Tables:
@@ -765,8 +830,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["feedback"], arr["derivatives"], kb, two_zw,
             arr["t_x0"], arr["t_len"], arr["t_nseg"], arr["t_act"], arr["t_nact"],
             arr["k_coef"],
-            arr["p_col"], arr["p_track"], arr["p_row0"], arr["p_nrow"], arr["row_class"],
-            arr["in_row"],
+            arr["p_col"], arr["p_track"], arr["p_nrow"], arr["row_class"], arr["in_row"],
             in_vx, system.x, r_irr, rd_irr, ra_irr,
             arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
             arr["m_flag"], arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
