@@ -85,6 +85,33 @@ def test_ktx_girder_periods_and_rayleigh():
     assert abs(sc.bridge.damping[0] - (a0 / (2 * w) + a1 * w / 2)) < 1e-4
 
 
+def test_ktx_girder_wheelset_models_agree_vertically_and_creep_lets_the_wheels_slide():
+    """At 150 and 300 km/h the rail-following and contact wheelsets give the same mid-span
+    deflection (0.5 %: the vertical contact is stiff), no wheel lifts, and with creep contacts
+    the wheel-rail relative lateral displacement grows with speed (the creep damping f22 / V
+    falls) while the lateral deck response stays below that of rigid following."""
+    import vbi3d
+    from vbi3d.config import load_toml
+
+    path = EXAMPLES / "ktx_girder" / "ktx_girder.toml"
+    out = {}
+    for wheelsets in ("rail", "dofs"):
+        data = load_toml(path)
+        data["train"][0]["parameters"] = {"wheelsets": wheelsets}
+        data["analysis"]["free_vibration_s"] = 0.2
+        sc = Scenario.from_dict(data, source=str(path))
+        for v in (150.0, 300.0):
+            s = vbi3d.run(sc.with_speed(v)).summary()
+            assert s["status"] == "finished" and s["wheel_lift_steps"] == 0
+            out[wheelsets, v] = s
+    for v in (150.0, 300.0):
+        rail, dofs = out["rail", v]["sections"]["mid"], out["dofs", v]["sections"]["mid"]
+        assert dofs["max_down_uz_m"] == pytest.approx(rail["max_down_uz_m"], rel=5e-3)
+        assert dofs["max_abs_uy_m"] < rail["max_abs_uy_m"]
+    gap = [out["dofs", v]["max_wheel_rail_lateral_m"] for v in (150.0, 300.0)]
+    assert 1e-4 < gap[0] < gap[1] < 8e-3   # inside the flangeway clearance
+
+
 # -- ICE-3 spans (seed 001) -----------------------------------------------------------------
 def test_ice3_spans_f1_from_the_section_data():
     mod = _module(EXAMPLES / "ice3_spans" / "make_scenarios.py")
