@@ -82,13 +82,19 @@ def test_wheelset_dofs_and_hunting_same_in_both_loops():
 
 def test_hunting_adds_a_sine_of_the_stated_wavelength():
     # seed 004 Eq. 10: y_h(x) = A sin(2 pi x / L_h + phi) on the lateral rail inputs; on a smooth
-    # track it is all there is, exactly.
+    # track it is all there is, exactly, once the run-in (the first wavelength travelled, where
+    # the amplitude grows from zero so that the train starts at rest) is behind.
     sc = scenario("etr500y-passenger-car", irregularity=False, hunting=3e-3)
     system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
     r, rd, _ = system.irr
     lateral = ~system.input_vertical
-    x = system.x[:, lateral]
-    y = r[:, lateral]
+    x_all = system.x[:, lateral]
+    assert np.all(r[0, lateral] == 0.0) and np.all(rd[0, lateral] == 0.0)
+    run_in = np.abs(x_all - x_all[0]) < 18.0
+    assert np.abs(r[:, lateral][run_in]).max() < 3e-3
+    after = ~run_in.any(axis=1)
+    x = x_all[after]
+    y = r[:, lateral][after]
     assert np.abs(y).max() == pytest.approx(3e-3, rel=1e-3)
     k = 2 * np.pi / 18.0
     # fit A sin(k x + phi) = a sin(k x) + b cos(k x) per input: residual must vanish
@@ -102,9 +108,13 @@ def test_hunting_adds_a_sine_of_the_stated_wavelength():
     assert not np.allclose(y[:, 0], y[:, 2])
     # the rail velocity is V dy/dx
     dx = x[1] - x[0]
-    np.testing.assert_allclose(rd[1:-1, lateral][:, 0],
+    np.testing.assert_allclose(rd[after][1:-1, lateral][:, 0],
                                (y[2:, 0] - y[:-2, 0]) / (2 * dx[0] / 250.0 * 3.6), rtol=2e-3,
                                atol=1e-6)
+    # in the run-in too, the rail velocity is the derivative of the ramped sine
+    y0, t = r[:, lateral][:, 0], system.time
+    np.testing.assert_allclose(rd[1:-1, lateral][:, 0], (y0[2:] - y0[:-2]) / (t[2:] - t[:-2]),
+                               rtol=0, atol=2e-3 * np.abs(rd[:, lateral][:, 0]).max())
 
 
 @pytest.mark.parametrize("compiled", [True, False])

@@ -416,8 +416,16 @@ def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
             phi = phases[inp["run"]][inp["behind"]]
             k = 2 * np.pi / run.hunting_wavelength
             arg = k * x[:, i] + phi
-            r[:, i] += run.hunting_amplitude * np.sin(arg)
-            rd[:, i] += run.hunting_amplitude * k * inp["vx"] * np.cos(arg)
+            # run-in: over the first wavelength travelled the amplitude grows as the quintic
+            # smoothstep s^3 (10 - 15 s + 6 s^2), whose slope and curvature vanish at both
+            # ends: the train starts centred and at rest, and the rail acceleration is
+            # continuous (no start-up jolt, no kink where the ramp ends)
+            s = np.minimum(np.abs(x[:, i] - x[0, i]) / run.hunting_wavelength, 1.0)
+            ramp = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+            dramp = 30.0 * s**2 * (1.0 - s) ** 2 * abs(inp["vx"]) / run.hunting_wavelength
+            amp = run.hunting_amplitude
+            r[:, i] += amp * ramp * np.sin(arg)
+            rd[:, i] += amp * (ramp * k * inp["vx"] * np.cos(arg) + dramp * np.sin(arg))
     ra = np.gradient(rd, dt, axis=0) if n > 2 else np.zeros_like(rd)
     return r, rd, ra
 
