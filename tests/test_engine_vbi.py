@@ -352,3 +352,74 @@ def test_damped_contact_lifts_and_lands_without_chatter():
     assert (~lifted[-1]).any() or (np.diff(lifted.astype(int), axis=0) < 0).any()  # landings
     assert np.all(q[lifted] == 0.0)
     assert q.min() >= -1e-9 * res["contact/static_vertical"].max()
+
+
+# ----------------------------------------------------------------------------------------------
+# lateral creep contact
+# ----------------------------------------------------------------------------------------------
+class LateralWave:
+    """Both rails displaced laterally by A sin(2 pi x / lam) (irregularity contract)."""
+
+    is_zero = False
+
+    def __init__(self, amplitude: float, wavelength: float):
+        self.amplitude, self.wavelength = amplitude, wavelength
+
+    def rails(self, x):
+        x = np.asarray(x, dtype=float)
+        k = 2 * np.pi / self.wavelength
+        y, dy = self.amplitude * np.sin(k * x), self.amplitude * k * np.cos(k * x)
+        zero = np.zeros_like(x)
+        return np.stack([zero, zero, y, y]), np.stack([zero, zero, dy, dy])
+
+
+def test_wheelset_on_creep_contacts_filters_a_lateral_wave_as_its_transfer_function():
+    """A free wheelset (mass m, lateral y on two creep contacts: damper c = 2 f22 / V and
+    gravitational stiffness k, vertical z on Hertz springs) rolls over a lateral rail wave
+    A sin(omega t).  In steady state its relative displacement y_w - y_r has the amplitude
+    A m omega^2 / |k - m omega^2 + i c omega| and the lateral force on the rail the amplitude
+    A m omega^2 |k + i c omega| / |k - m omega^2 + i c omega| (one-DOF closed form).  Here
+    omega = 2 pi 50 Hz, so that c omega and m omega^2 are alike and the wheelset follows only
+    0.65 of the wave.  Tolerance 1 % (measured 0.02 %): 80 steps per period (Newmark's period
+    error 0.05 %), a stiff bridge (static lateral deflection under the 96 kN force amplitude
+    3e-4 of A), the fit over whole periods of the last 0.3 s."""
+    from vbi3d.vehicle.multibody import Assembly
+
+    m, f22, b0, A, lam, V = 1500.0, 1.0e7, 0.75, 1.0e-3, 1.0, 50.0
+    asm = Assembly(dimension="3d")
+    ws = asm.add_wheelset("ws", x=0.0, mass=m, b0=b0, follow_rail=False, dofs=("y", "z"))
+    q0 = 0.5 * m * 9.81
+    kg = q0 * 0.05 / b0  # per wheel
+    for side, s in (("left", 1.0), ("right", -1.0)):
+        at = asm.point(ws, (0.0, s * b0, 0.0))
+        asm.contact(at, 0, side, "z", k=1.0e9)
+        asm.contact(at, 0, side, "y", k=kg, creep=f22, one_sided=False)
+    wheelset = asm.assemble(name="ws", length=1.0, front_x=0.5)
+    sc = Scenario.from_dict({
+        "bridge": {"n_modes": 4, "damping_ratio": 0.02, "beam": {
+            "spans_m": [10.0], "elements_per_span": 8,
+            "section": dict(BOX, Iy_m4=20.0, Iz_m4=200.0, J_m4=50.0)}},
+        "train": [{"speed_kmh": 180.0, "axle_positions_m": [0.0], "axle_loads_N": [1.0]}],
+        "analysis": {"interaction": "vbi", "dimension": "3d", "dt_s": 2.5e-4,
+                     "free_vibration_s": 0.0, "approach_m": 40.0},
+        "output": {"sections_m": [5.0]},
+    })
+    track = dataclasses.replace(sc.tracks[0], irregularity=LateralWave(A, lam))
+    run = TrainRun(train=Train("ws", (wheelset,)), track=track.name, speed=V, name="t")
+    res = vbi3d.run(dataclasses.replace(sc, tracks=(track,), runs=(run,)))
+    assert res.success, res.message
+    t = res.time
+    gap = res["contact/lateral_gap"][:, 0]
+    force = res["contact/lateral"].sum(axis=1)
+    w, c, k = 2 * np.pi * V / lam, 2 * f22 / V, 2 * kg
+    tail = t > t[-1] - 0.3
+    basis = np.column_stack([np.sin(w * t[tail]), np.cos(w * t[tail]), np.ones(tail.sum())])
+
+    def amplitude(signal):
+        coef, *_ = np.linalg.lstsq(basis, signal[tail], rcond=None)
+        return np.hypot(coef[0], coef[1])
+
+    den = abs(k - m * w**2 + 1j * c * w)
+    assert amplitude(gap) == pytest.approx(A * m * w**2 / den, rel=0.01)
+    assert amplitude(force) == pytest.approx(A * m * w**2 * abs(k + 1j * c * w) / den, rel=0.01)
+    assert 0.6 < abs(k + 1j * c * w) / den < 0.7
