@@ -80,7 +80,8 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
             row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives):
     """Sparse rail-level shapes at the points' positions: point p sees the p_n[p] modes
     p_idx[p, :]; its row k (one input class, k < p_nrow[p] <= 4) has the values psi[p, :, k]
-    (and derivatives).  Rows k >= p_nrow[p] stay zero.
+    (and derivatives: the first with derivatives >= 1, the second with 2).  Rows
+    k >= p_nrow[p] stay zero.
 
     ``k_coef[c, s, a]`` holds the cubic of the a-th active mode of segment s for input class c
     (track, direction, lateral position and sign: the rail-level shape s_i psi_i)."""
@@ -102,8 +103,9 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
                 c0, c1 = k_coef[c, s, a, 0], k_coef[c, s, a, 1]
                 c2, c3 = k_coef[c, s, a, 2], k_coef[c, s, a, 3]
                 psi[p, a, w] = c0 + xi * (c1 + xi * (c2 + xi * c3))
-                if derivatives:
+                if derivatives >= 1:
                     dpsi[p, a, w] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) * inv_l
+                if derivatives >= 2:
                     ddpsi[p, a, w] = (2.0 * c2 + 6.0 * xi * c3) * (inv_l * inv_l)
 
 
@@ -133,28 +135,83 @@ def _row_dots(p_n, p_idx, A, vec, out):
 
 
 @_njit
-def _rail_motion(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
-                 s0, s1, s2, r, rd, ra, derivatives, au, n_au, u_nr, r_off):
-    """Rail displacement, velocity and acceleration under the inputs of the units au[:n_au]
-    for modal coordinates q1 (eq. 3 of system.py and its time derivatives, convective terms
-    included).  The other units' inputs are off the bridge: their rail motion is r0, rd0, ra0
-    whatever q1 is, set once per step."""
-    _row_dots(p_n, p_idx, psi, q1, s0)
-    if derivatives:
-        _row_dots(p_n, p_idx, dpsi, q1, s1)
-        _row_dots(p_n, p_idx, ddpsi, q1, s2)
+def _row_dots_d(p_n, p_idx, psi, dpsi, ddpsi, vec, s0, s1, s2, derivatives):
+    """:func:`_row_dots` of psi (and with derivatives >= 1 of dpsi, with 2 of ddpsi) with vec,
+    in one sweep: the active modes' values are loaded once for all of them."""
+    if derivatives == 0:
+        _row_dots(p_n, p_idx, psi, vec, s0)
+        return
+    for p in range(p_n.shape[0]):
+        a0, a1, a2, a3 = 0.0, 0.0, 0.0, 0.0
+        b0, b1, b2, b3 = 0.0, 0.0, 0.0, 0.0
+        g0, g1, g2, g3 = 0.0, 0.0, 0.0, 0.0
+        for a in range(p_n[p]):
+            v = vec[p_idx[p, a]]
+            a0 += psi[p, a, 0] * v
+            a1 += psi[p, a, 1] * v
+            a2 += psi[p, a, 2] * v
+            a3 += psi[p, a, 3] * v
+            b0 += dpsi[p, a, 0] * v
+            b1 += dpsi[p, a, 1] * v
+            b2 += dpsi[p, a, 2] * v
+            b3 += dpsi[p, a, 3] * v
+            if derivatives >= 2:
+                g0 += ddpsi[p, a, 0] * v
+                g1 += ddpsi[p, a, 1] * v
+                g2 += ddpsi[p, a, 2] * v
+                g3 += ddpsi[p, a, 3] * v
+        s0[4 * p], s0[4 * p + 1], s0[4 * p + 2], s0[4 * p + 3] = a0, a1, a2, a3
+        s1[4 * p], s1[4 * p + 1], s1[4 * p + 2], s1[4 * p + 3] = b0, b1, b2, b3
+        if derivatives >= 2:
+            s2[4 * p], s2[4 * p + 1], s2[4 * p + 2], s2[4 * p + 3] = g0, g1, g2, g3
+
+
+@_njit
+def _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0, s0, s1, s2,
+          rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc):
+    """One evaluation of the coupling for modal coordinates q1, for the units au[:n_au]:
+
+    * the rail displacement (and with derivatives >= 1 velocity, with 2 acceleration) under
+      their inputs (eq. 3 of system.py and its time derivatives, convective terms included);
+    * their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), as one product H_x x over
+      the unit's rail state x: the entries of [r, r', r''] (rall) that a column of its H or S
+      multiplies (x_idx: their place in rall less the unit's offset).
+
+    r (rall[:w]) and Pc are overwritten in place; returned are the largest changes of the
+    two from what they held (the previous iterate) and their largest magnitudes, for the
+    convergence test.  The other units' inputs are off the bridge: their rail motion is
+    r0, rd0, ra0 whatever q1 is, their forces are set once per step."""
+    w = r0.shape[0]
+    _row_dots_d(p_n, p_idx, psi, dpsi, ddpsi, q1, s0, s1, s2, derivatives)
+    dP, Pmax, dr, rmax = 0.0, 0.0, 0.0, 0.0
     for k in range(n_au):
         e = au[k]
-        for i in range(r_off[e], r_off[e] + u_nr[e]):
-            r[i] = s0[in_row[i]] + r0[i]
-    if derivatives:
-        for k in range(n_au):
-            e = au[k]
-            for i in range(r_off[e], r_off[e] + u_nr[e]):
-                w = in_row[i]
+        t, o, nr = u_tab[e], r_off[e], u_nr[e]
+        for i in range(o, o + nr):
+            wr = in_row[i]
+            v = s0[wr] + r0[i]
+            dr = max(dr, abs(v - rall[i]))
+            rmax = max(rmax, abs(v))
+            rall[i] = v
+            if derivatives >= 1:
+                rall[w + i] = c1 * s0[wr] + in_vx[i] * s1[wr] + rd0[i]
+            if derivatives >= 2:
                 vx = in_vx[i]
-                rd[i] = c1 * s0[w] + vx * s1[w] + rd0[i]
-                ra[i] = c0 * s0[w] + 2.0 * c1 * vx * s1[w] + vx * vx * s2[w] + ra0[i]
+                rall[2 * w + i] = c0 * s0[wr] + 2.0 * c1 * vx * s1[wr] + vx * vx * s2[wr] + ra0[i]
+        ix = x_idx[t]
+        for b in range(x_n[t]):
+            xb[b] = rall[ix[b] + o]
+        He = Hx[t]
+        for a in range(nr):
+            # over the padded width (zero columns; stale xb entries there meet zeros)
+            acc = 0.0
+            for b in range(xb.shape[0]):
+                acc += He[a, b] * xb[b]
+            v = Ph[o + a] + acc
+            dP = max(dP, abs(v - Pc[o + a]))
+            Pmax = max(Pmax, abs(v))
+            Pc[o + a] = v
+    return dP, Pmax, dr, rmax
 
 
 @_njit
@@ -175,33 +232,22 @@ def _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off):
 
 
 @_njit
-def _matvec_add(A, x, n, out, o):
-    """out[o + a] += A[a, :len(x)] @ x for a < n; A (a C-contiguous table entry) and x views
-    taken once per unit.
-
-    The inner loop indexes the views with the bare loop counter on purpose: an index like
-    x[o + b] cannot be proven non-negative, numba's wrap-around check for negative indices
-    then stays in the loop and LLVM does not vectorise it (3x slower here)."""
-    for a in range(n):
-        acc = 0.0
-        for b in range(x.shape[0]):
-            acc += A[a, b] * x[b]
-        out[o + a] += acc
-
-
-@_njit
-def _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, au, n_au):
-    """P = P_h + H_r r (+ H_v r') (+ H_a r'') for the units au[:n_au] (eq. 2 of system.py)."""
+def _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au):
+    """P = P_h + H_x x for the units au[:n_au] at the rail motion in rall (see :func:`_pass`,
+    whose products these are: the same arithmetic, the same values)."""
     for k in range(n_au):
         e = au[k]
         t, o, nr = u_tab[e], r_off[e], u_nr[e]
+        ix = x_idx[t]
+        for b in range(x_n[t]):
+            xb[b] = rall[ix[b] + o]
+        He = Hx[t]
         for a in range(nr):
-            Pc[o + a] = Ph[o + a]
-        _matvec_add(Hm[t, 0], r[o:o + nr], nr, Pc, o)
-        if m_flag[t, 0]:
-            _matvec_add(Hm[t, 1], rd[o:o + nr], nr, Pc, o)
-        if m_flag[t, 1]:
-            _matvec_add(Hm[t, 2], ra[o:o + nr], nr, Pc, o)
+            # over the padded width (zero columns; stale xb entries there meet zeros)
+            acc = 0.0
+            for b in range(xb.shape[0]):
+                acc += He[a, b] * xb[b]
+            Pc[o + a] = Ph[o + a] + acc
 
 @_njit
 def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
@@ -237,20 +283,20 @@ def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val,
 
 
 @_njit
-def _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1):
-    """The vehicles' new free DOFs u = h + S_r r (+ S_v r') (+ S_a r''), eq. 1.
-
-    Same shape as :func:`_rail_forces` on purpose: one shared helper taking the unit's 3-D table
-    slice measured 20 % slower on perf_ref (the views no longer vectorise)."""
+def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
+    """The vehicles' new free DOFs u = h + S_r r + S_v r' + S_a r'' (eq. 1), as S_x x over the
+    unit's rail state x (see :func:`_rail_forces`)."""
     for e in range(u_tab.shape[0]):
-        t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
+        t, n, o, orr = u_tab[e], u_n[e], u_off[e], r_off[e]
+        ix = x_idx[t]
+        for b in range(x_n[t]):
+            xb[b] = rall[ix[b] + orr]
+        Se = Sx[t]
         for a in range(n):
-            u1[o + a] = hu[o + a]
-        _matvec_add(Sm[t, 0], r[orr:orr + nr], n, u1, o)
-        if m_flag[t, 0]:
-            _matvec_add(Sm[t, 1], rd[orr:orr + nr], n, u1, o)
-        if m_flag[t, 1]:
-            _matvec_add(Sm[t, 2], ra[orr:orr + nr], n, u1, o)
+            acc = 0.0
+            for b in range(xb.shape[0]):
+                acc += Se[a, b] * xb[b]
+            u1[o + a] = hu[o + a] + acc
 
 @_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
@@ -259,7 +305,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             p_col, p_track, p_nrow, row_class, in_row,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off,
-            m_flag, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, Sm, Hm,
+            Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
+            Sx, Hm,
             c_unit, c_nnz, c_col, c_val, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
             want_open):
@@ -295,12 +342,12 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     r0 = np.empty(w)
     rd0 = np.zeros(w)
     ra0 = np.zeros(w)
-    r = np.empty(w)
-    rd = np.zeros(w)
-    ra = np.zeros(w)
+    rall = np.zeros(3 * w)  # [r, r', r''] under every input, one array: see _rail_forces
+    r = rall[:w]
+    rd = rall[w:2 * w]
+    ra = rall[2 * w:]
+    xb = np.zeros(Hx.shape[2])  # one unit's rail state (zeros: the padding is read)
     Pc = np.empty(w)
-    Pp = np.empty(w)
-    rp = np.empty(w)
     Ph = np.empty(w)
     hu = np.empty(d)
     vm = np.empty(d)
@@ -329,13 +376,16 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             q1[j] = q + dt * qd + 0.5 * dt * dt * qa  # predictor
         for i in range(w):
             r0[i] = R_irr[step, i]
-        if derivatives:  # rail velocity and acceleration at q = 0 (history and convection)
-            _row_dots(p_n, p_idx, psi, bm, s0)
+        # rail velocity and acceleration at q = 0 (history and convection), where used
+        if derivatives >= 1:
             _row_dots(p_n, p_idx, psi, bc, s1)
+            for i in range(w):
+                rd0[i] = -s1[in_row[i]] + RD_irr[step, i]
+        if derivatives >= 2:
+            _row_dots(p_n, p_idx, psi, bm, s0)
             _row_dots(p_n, p_idx, dpsi, bc, s2)
             for i in range(w):
                 wr = in_row[i]
-                rd0[i] = -s1[wr] + RD_irr[step, i]
                 ra0[i] = -s0[wr] - 2.0 * in_vx[i] * s2[wr] + RA_irr[step, i]
         for k in range(d):
             uu, vv, aa = U[step - 1, k], UD[(step - 1) & 1, k], UA[step - 1, k]
@@ -351,7 +401,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             r[i] = r0[i]
             rd[i] = rd0[i]
             ra[i] = ra0[i]
-        _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, all_units, nU)
+        _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, all_units, nU)
         n_au = 0
         n_off = nU
         Pmax0, rmax0 = 1.0, 1e-9
@@ -418,9 +468,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         fresh = False  # r, rd, ra and Pc belong to the accepted q1
         while not converged:
             iters += 1
-            _rail_motion(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
-                         s0, s1, s2, r, rd, ra, derivatives, au, n_au, u_nr, r_off)
-            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, au, n_au)
+            dP, Pmax, dr, rmax = _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
+                                       r0, rd0, ra0, s0, s1, s2, rall, derivatives, au, n_au,
+                                       u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
                 for j in range(m):
@@ -428,16 +478,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                 converged = True
                 break
             if have_prev:
-                # (the units off the bridge change nothing: their share is in Pmax0, rmax0)
-                dP, Pmax, dr, rmax = 0.0, Pmax0, 0.0, rmax0
-                for k in range(n_au):
-                    e = au[k]
-                    for i in range(r_off[e], r_off[e] + u_nr[e]):
-                        dP = max(dP, abs(Pc[i] - Pp[i]))
-                        Pmax = max(Pmax, abs(Pc[i]))
-                        dr = max(dr, abs(r[i] - rp[i]))
-                        rmax = max(rmax, abs(r[i]))
-                resid = max(dP / Pmax, dr / rmax)
+                # changes from the previous iterate (the units off the bridge change nothing:
+                # their share of the scales is in Pmax0, rmax0)
+                resid = max(dP / max(Pmax, Pmax0), dr / max(rmax, rmax0))
                 if resid <= tol:
                     converged = True
                     fresh = True
@@ -460,11 +503,6 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             for j in range(m):
                 res_prev[j] = res[j]
                 q1[j] += omega_r * res[j]
-            for k in range(n_au):
-                e = au[k]
-                for i in range(r_off[e], r_off[e] + u_nr[e]):
-                    Pp[i] = Pc[i]
-                    rp[i] = r[i]
             have_prev = True
         if not converged:
             return NOT_CONVERGED, step, resid
@@ -472,10 +510,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # rail motion and forces of the accepted q1 (the rail rates only where a unit
             # feels them: otherwise rd, ra enter nothing below); the iteration leaves them
             # computed when it stops on the convergence test, as q1 is not moved after it
-            _rail_motion(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0,
-                         ra0, s0, s1, s2, r, rd, ra, derivatives, au, n_au, u_nr, r_off)
-            _rail_forces(u_tab, u_nr, r_off, m_flag, Hm, Ph, r, rd, ra, Pc, au, n_au)
-        _vehicle_update(u_tab, u_n, u_nr, u_off, r_off, m_flag, Sm, hu, r, rd, ra, u1)
+            _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0, s0, s1,
+                  s2, rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
+        _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
             ud1[k] = c1 * du - c4 * UD[(step - 1) & 1, k] - c5 * UA[step - 1, k]
@@ -639,10 +676,15 @@ def _points(system, in_class):
 class _Tables:
     """The step matrices of the distinct unit states (model and contact set), shared by all
     units in that state.  Dense: K_hat^-1, S, H; sparse rows (padded CSR): [M_ff C_ff] over a
-    unit's [vm, vc] and [M_rf C_rf -B] over its [vm, vc, hu] (offsets 0, nmax, 2 nmax)."""
+    unit's [vm, vc] and [M_rf C_rf -B] over its [vm, vc, hu] (offsets 0, nmax, 2 nmax).
 
-    def __init__(self, nmax, rmax, built=None):
-        self.nmax, self.rmax = nmax, rmax
+    For the iteration, H and S are also kept as H_x, S_x over the unit's *rail state* x: the
+    entries of [r, r', r''] that a non-zero column of H_k or S_k multiplies (x_idx: k w + b for
+    input b of the unit, w inputs in all); with creep dampers on the lateral inputs only, x is
+    r and the lateral r'."""
+
+    def __init__(self, nmax, rmax, w, built=None):
+        self.nmax, self.rmax, self.w = nmax, rmax, w
         self.index = {}
         self.by_state = {}  # (model, contact set) -> entry: skips building and comparing
         self.entries = []
@@ -653,7 +695,9 @@ class _Tables:
         nmax, rmax = self.nmax, self.rmax
         return dict(flag=np.zeros(3, dtype=np.bool_), Gf=np.zeros(nmax), Uc=np.zeros(nmax),
                     Kinv=np.zeros((nmax, nmax)), Gr=np.zeros(rmax),
-                    Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)), w=[], ph=[])
+                    Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)),
+                    x_idx=np.zeros(0, dtype=np.int64), Hx=np.zeros((rmax, 0)),
+                    Sx=np.zeros((nmax, 0)), w=[], ph=[])
 
     def add(self, unit) -> int:
         # within one system a unit's matrices follow from its model and contact set alone
@@ -688,8 +732,13 @@ class _Tables:
             flag[k] = bool(np.any(unit.H[k + 1] != 0) or np.any(unit.S[k + 1] != 0))
         Kinv = np.zeros((nmax, nmax))
         Kinv[:n, :n] = unit.Kinv
+        cols = [(k, b) for k in range(3) for b in range(nr)
+                if np.any(Hm[k, :, b] != 0) or np.any(Sm[k, :, b] != 0)]
+        x_idx = np.array([k * self.w + b for k, b in cols], dtype=np.int64)
+        Hx = np.array([Hm[k, :, b] for k, b in cols]).T.reshape(rmax, len(cols))
+        Sx = np.array([Sm[k, :, b] for k, b in cols]).T.reshape(nmax, len(cols))
         e = dict(flag=flag, Gf=_pad(unit.g_f, nmax), Uc=_pad(unit.u_const, nmax), Kinv=Kinv,
-                 Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm,
+                 Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm, x_idx=x_idx, Hx=Hx, Sx=Sx,
                  w=_csr([unit.Mff, unit.Cff], [0, nmax]),
                  ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
         key = b"".join(v.tobytes() for name, v in e.items() if name not in ("w", "ph"))
@@ -699,8 +748,19 @@ class _Tables:
     def arrays(self) -> dict:
         E = self.entries or [self._zero()]  # (no units: the kernel still wants the arrays)
         out = {name: np.stack([e[name] for e in E]) for name in
-               ("Gf", "Uc", "Kinv", "Gr", "Sm", "Hm")}
+               ("Gf", "Uc", "Kinv", "Gr", "Hm")}
         out["m_flag"] = np.stack([e["flag"] for e in E])
+        # rail-state width padded to a multiple of 8 (zero columns): no scalar remainder
+        xw = max(8, (max(len(e["x_idx"]) for e in E) + 7) // 8 * 8)
+        out["x_n"] = np.array([len(e["x_idx"]) for e in E], dtype=np.int64)
+        out["x_idx"] = np.zeros((len(E), xw), dtype=np.int64)
+        out["Hx"] = np.zeros((len(E), self.rmax, xw))
+        out["Sx"] = np.zeros((len(E), self.nmax, xw))
+        for t, e in enumerate(E):
+            nx = len(e["x_idx"])
+            out["x_idx"][t, :nx] = e["x_idx"]
+            out["Hx"][t, :, :nx] = e["Hx"]
+            out["Sx"][t, :, :nx] = e["Sx"]
         for name, rows in (("w", self.nmax), ("ph", self.rmax)):
             width = max([len(row[0]) for e in E for row in e[name]] + [1])
             nnz = np.zeros((len(E), rows), dtype=np.int64)
@@ -741,7 +801,7 @@ def pack(system) -> dict:
     nmax = max([u.model.n_dofs for u in units] + [1])
     nmax = (nmax + 15) // 16 * 16  # K_hat^-1 rows padded for the vectorised loop
     rmax = max([u.model.n_rail for u in units] + [1])
-    tables = _Tables(nmax, rmax)
+    tables = _Tables(nmax, rmax, system.n_inputs)
     arrays = dict(
         u_n=np.array([u.model.n_dofs for u in units], dtype=np.int64),
         u_nr=np.array([u.model.n_rail for u in units], dtype=np.int64),
@@ -787,9 +847,15 @@ def pack(system) -> dict:
     feedback = any(np.any(np.asarray(H) != 0.0) for u in units for H in u.H)
     arrays["feedback"] = bool(feedback)
     # rail velocities/accelerations (and the shape derivatives they need) only when used
-    arrays["derivatives"] = (bool(arrays["m_flag"][arrays["u_tab"], :2].any())
-                             or system.analysis.coupling == "direct")
+    arrays["derivatives"] = 2 if system.analysis.coupling == "direct" else _derivatives(arrays)
     return arrays
+
+
+def _derivatives(arrays) -> int:
+    """2 if a unit in use feels the rail acceleration, else 1 if one feels its velocity, else
+    0: how far the kernel differentiates the rail motion."""
+    used = arrays["m_flag"][arrays["u_tab"]]
+    return 2 if used[:, 1].any() else int(bool(used[:, 0].any()))
 
 
 def _contact_rail(model, c) -> str:
@@ -833,9 +899,9 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["p_col"], arr["p_track"], arr["p_nrow"], arr["row_class"], arr["in_row"],
             in_vx, system.x, r_irr, rd_irr, ra_irr,
             arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
-            arr["m_flag"], arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
-            arr["Kinv"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"], arr["Sm"],
-            arr["Hm"],
+            arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
+            arr["Kinv"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"], arr["x_n"],
+            arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"],
             arr["c_unit"], arr["c_nnz"], arr["c_col"], arr["c_val"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
@@ -862,14 +928,13 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             if not states <= set(tables.by_state) or len(tables.entries) > 2 * len(states):
                 # a contact state not in the tables (or too many stale ones): rebuild them
                 # from the states in use only, so their size stays bounded on a rough track
-                tables = _Tables(tables.nmax, tables.rmax, tables.built)
+                tables = _Tables(tables.nmax, tables.rmax, tables.w, tables.built)
                 arr["tables"] = tables
                 arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
                 arr.update(tables.arrays())
             else:
                 arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
-            arr["derivatives"] = arr["derivatives"] or bool(
-                arr["m_flag"][arr["u_tab"], :2].any())
+            arr["derivatives"] = max(arr["derivatives"], _derivatives(arr))
             redo[at] = redo.get(at, 0) + 1
             if redo[at] > 10:
                 return "failed", (f"contact set did not settle at step {at} "
