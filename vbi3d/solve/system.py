@@ -140,6 +140,10 @@ class UnitBlock:
     u_const: np.ndarray = None  # added to h of eq. 1 (the static state in moving-load runs)
     open_mask: tuple = ()  # contacts currently open (lifted wheels)
     _cache: dict = field(default_factory=dict)
+    _dense: tuple | None = None  # (M, C, K) over [free, rail], all contacts closed
+    _static: np.ndarray | None = None
+    _coupled: np.ndarray | None = None  # free DOFs that the rail inputs act on
+    _contact_terms: list | None = None  # per contact: flat indices and values of w w^T
 
 
 @dataclass
@@ -460,15 +464,30 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
         return
     model = unit.model
     n, nr = model.n_dofs, model.n_rail
-    M, C, K = (A.toarray() for A in (model.M, model.C, model.K))
+    nq = n + nr
+    if unit._dense is None:  # once per unit: dense M, C, K, static rail forces, contact terms
+        unit._dense = tuple(A.toarray() for A in (model.M, model.C, model.K))
+        unit._static = model.static_rail_forces()  # rails fixed: whatever the contact state
+        unit._contact_terms = []
+        for c in model.contacts:  # w touches a wheel's DOFs and one rail input: w w^T is tiny
+            nz = np.flatnonzero(c.w)
+            unit._contact_terms.append(((nz[:, None] * nq + nz).ravel(),
+                                        np.outer(c.w[nz], c.w[nz]).ravel()))
+    M, C, K = unit._dense
     lifted = {(model.contacts[j].axle, model.contacts[j].side) for j in open_mask}
-    for c in model.contacts:
-        if (c.axle, c.side) in lifted:
-            K -= c.k * np.outer(c.w, c.w)
-            C -= c.c * np.outer(c.w, c.w)
+    removed = [j for j, c in enumerate(model.contacts) if (c.axle, c.side) in lifted]
+    if removed:  # K - sum_j k_j w_j w_j^T, C - sum_j c_j w_j w_j^T
+        terms = [unit._contact_terms[j] for j in removed]
+        flat = np.concatenate([t[0] for t in terms])
+        ww = np.concatenate([t[1] for t in terms])
+        sizes = [len(t[1]) for t in terms]
+        for coef in ("k", "c"):
+            weights = ww * np.repeat([getattr(model.contacts[j], coef) for j in removed], sizes)
+            delta = np.bincount(flat, weights, minlength=nq * nq).reshape(nq, nq)
+            K, C = (K - delta, C) if coef == "k" else (K, C - delta)
     g = np.asarray(model.gravity, dtype=float)
     c0, c1, *_ = nm.c
-    static = model.static_rail_forces()
+    static = unit._static
     if interaction == "moving-load" or n == 0:
         zero_rr = np.zeros((nr, nr))
         values = dict(
@@ -487,11 +506,18 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
         Mff, Mfr, Mrf, Mrr = M[:n, :n], M[:n, n:], M[n:, :n], M[n:, n:]
         Cff, Cfr, Crf, Crr = C[:n, :n], C[:n, n:], C[n:, :n], C[n:, n:]
         Kff, Kfr, Krf, Krr = K[:n, :n], K[:n, n:], K[n:, :n], K[n:, n:]
-        Khat = Kff + c1 * Cff + c0 * Mff
-        Kinv = _spd_inverse(Khat)
+        Kinv = _spd_inverse(Kff + c1 * Cff + c0 * Mff)
         B = c0 * Mrf + c1 * Crf + Krf
-        S = (-Kinv @ Kfr, -Kinv @ Cfr, -Kinv @ Mfr)
-        H = (-B @ S[0] - Krr, -B @ S[1] - Crr, -B @ S[2] - Mrr)
+        # the rail inputs couple to a few DOFs only (wheelsets, or the bodies of rail-following
+        # wheelsets): restrict the products to those rows, and B (= the transposed coupling
+        # blocks, M, C, K being symmetric) to those columns
+        rows = unit._coupled
+        if rows is None:
+            rows = unit._coupled = np.flatnonzero(
+                np.any(np.hstack([A[:n, n:] for A in unit._dense]) != 0.0, axis=1))
+        S = tuple(-Kinv[:, rows] @ A[rows] for A in (Kfr, Cfr, Mfr))
+        H = (-B[:, rows] @ S[0][rows] - Krr, -B[:, rows] @ S[1][rows] - Crr,
+             -B[:, rows] @ S[2][rows] - Mrr)
         values = dict(Kinv=Kinv, Mff=Mff, Cff=Cff, Mrf=Mrf, Crf=Crf, B=B, S=S, H=H,
                       u_const=np.zeros(n),
                       g_f=g[:n], g_r=g[n:], static_forces=static)
