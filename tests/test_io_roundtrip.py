@@ -12,6 +12,7 @@ Tolerances:
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,3 +170,29 @@ def test_other_meshio_formats(tmp_path, ext):
     modes = modes.with_values(frequencies=built.frequencies)
     bridge = modal_bridge_from_modes(modes, {"T1": all_nodes(modes)})
     assert rel_error(built.track(2.0, 1.0).shapes(X), bridge.track(2.0, 1.0).shapes(X)) < 1e-10
+
+
+def test_line_vtu_of_imported_modes_holds_the_shapes_the_engine_uses(tmp_path):
+    """``vbi3d modes`` on an imported bridge (Lagoscuro, 4 CSV modes) writes the shapes along
+    its line as VTU: at every written point they are the ModeLine's z, y, rx (to the 1e-12 of
+    float round-trip through ASCII VTU), with the frequencies as field data."""
+    import meshio
+
+    from vbi3d.cli import main
+    from vbi3d.scenario import Scenario
+
+    scenario = Path(__file__).resolve().parents[1] / "examples" / "lagoscuro" / "lagoscuro.toml"
+    assert main(["modes", str(scenario), "-o", str(tmp_path)]) == 0
+    mesh = meshio.read(tmp_path / "modes.vtu")
+    bridge = Scenario.from_file(scenario).bridge
+    assert bridge.frame is None  # imported
+    np.testing.assert_allclose(mesh.field_data["frequencies_hz"], bridge.frequencies)
+    line = next(iter(bridge.lines.values()))
+    x = mesh.points[:, 0]
+    assert x.min() == pytest.approx(line.x_start) and x.max() == pytest.approx(line.x_end)
+    for k in range(bridge.n_modes):
+        u, rot = mesh.point_data[f"mode_{k + 1}"], mesh.point_data[f"mode_{k + 1}_rotation"]
+        scale = max(np.abs(line.evaluate(x, q)[k]).max() for q in ("z", "y", "rx"))
+        np.testing.assert_allclose(u[:, 2], line.evaluate(x, "z")[k], atol=1e-12 * scale)
+        np.testing.assert_allclose(u[:, 1], line.evaluate(x, "y")[k], atol=1e-12 * scale)
+        np.testing.assert_allclose(rot[:, 0], line.evaluate(x, "rx")[k], atol=1e-12 * scale)

@@ -62,16 +62,17 @@ def _default_folder(scenario: str) -> Path:
 
 
 def write_mode_files(bridge, folder: Path, *, n_plot: int = 6) -> list[Path]:
-    """Write ``modes.vtu`` (frame bridges) and ``modes.png``; return the paths written."""
+    """Write ``modes.vtu`` (the frame's nodal shapes; for imported modes the shapes along the
+    bridge's lines) and ``modes.png``; return the paths written."""
+    from vbi3d.io.write import write_line_vtu, write_vtu
     from vbi3d.post.plots import plot_modes
 
-    files = []
+    path = folder / "modes.vtu"
     if bridge.frame is not None:
-        from vbi3d.io.write import write_vtu
-
-        path = folder / "modes.vtu"
         write_vtu(path, bridge.frame, bridge)
-        files.append(path)
+    else:
+        write_line_vtu(path, bridge)
+    files = [path]
     path = folder / "modes.png"
     plot_modes(bridge, path, n_modes=n_plot)
     files.append(path)

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["frame_nodal_modes", "write_csv", "write_modes", "write_npz", "write_uff", "write_vtu"]
+__all__ = ["frame_nodal_modes", "write_csv", "write_line_vtu", "write_modes", "write_npz",
+           "write_uff", "write_vtu"]
 
 
 def frame_nodal_modes(frame, modes):
@@ -62,6 +63,44 @@ def write_vtu(path, frame, modes) -> Path:
     )
     path = Path(path)
     meshio.write(path, mesh, file_format="vtu")
+    _add_vtu_field_data(path, {"frequencies_hz": f})
+    return path
+
+
+def write_line_vtu(path, bridge, *, points_per_segment: int = 4) -> Path:
+    """Write the mode shapes along every line of a modal bridge as a VTU polyline mesh.
+
+    Works for any :class:`~vbi3d.bridge.modal.ModalBridge`, imported modes included: what
+    the engine uses, the shapes z, y, rx along each line (``"axis"`` or the imported track
+    lines), sampled ``points_per_segment`` times per cubic segment.  Points at (x, 0, 0) per
+    line, one ``line`` cell block per line; point data ``mode_<k>`` (0, y, z) [m] and
+    ``mode_<k>_rotation`` (rx, 0, 0) [rad] per unit modal coordinate, ``line`` (the line's
+    position in ``bridge.lines``); field data ``frequencies_hz``.
+    """
+    import meshio
+
+    xyz, cells, index, shapes = [], [], [], {q: [] for q in ("z", "y", "rx")}
+    for k, line in enumerate(bridge.lines.values()):
+        xi = np.linspace(0.0, 1.0, points_per_segment + 1)[:-1]
+        x = np.append((line.x0[:, None] + line.length[:, None] * xi).ravel(), line.x_end)
+        start = sum(len(p) for p in xyz)
+        xyz.append(np.column_stack([x, np.zeros_like(x), np.zeros_like(x)]))
+        cells.append(("line", start + np.column_stack([np.arange(len(x) - 1),
+                                                       np.arange(1, len(x))])))
+        index.append(np.full(len(x), k))
+        for q in shapes:
+            shapes[q].append(line.evaluate(x, q) if q in line.coef
+                             else np.zeros((bridge.n_modes, len(x))))
+    points = np.vstack(xyz)
+    z, y, rx = (np.hstack(shapes[q]) for q in ("z", "y", "rx"))
+    zero = np.zeros(len(points))
+    point_data = {"line": np.concatenate(index)}
+    for m in range(bridge.n_modes):
+        point_data[f"mode_{m + 1}"] = np.column_stack([zero, y[m], z[m]])
+        point_data[f"mode_{m + 1}_rotation"] = np.column_stack([rx[m], zero, zero])
+    f = np.asarray(bridge.frequencies, dtype=float)
+    path = Path(path)
+    meshio.write(path, meshio.Mesh(points, cells, point_data=point_data), file_format="vtu")
     _add_vtu_field_data(path, {"frequencies_hz": f})
     return path
 
