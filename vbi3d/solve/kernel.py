@@ -331,7 +331,6 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     s2 = np.zeros(nW)
     Prow = np.zeros(nW)
     au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
-    all_units = np.arange(nU)
     bm = np.empty(m)
     bc = np.empty(m)
     hist_b = np.empty(m)
@@ -397,14 +396,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         # q is, so their forces are fixed for the step: computed once here (the same products
         # as in the iteration), left out of it, and their share of the convergence test's
         # scales (max |P|, max |r|) taken here
-        for i in range(w):
-            r[i] = r0[i]
-            rd[i] = rd0[i]
-            ra[i] = ra0[i]
-        _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, all_units, nU)
         n_au = 0
         n_off = nU
-        Pmax0, rmax0 = 1.0, 1e-9
         for e in range(nU):
             on = False
             for i in range(r_off[e], r_off[e] + u_nr[e]):
@@ -417,9 +410,17 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             else:
                 n_off -= 1
                 au[n_off] = e
-                for i in range(r_off[e], r_off[e] + u_nr[e]):
-                    Pmax0 = max(Pmax0, abs(Pc[i]))
-                    rmax0 = max(rmax0, abs(r[i]))
+        for i in range(w):
+            r[i] = r0[i]
+            rd[i] = rd0[i]
+            ra[i] = ra0[i]
+        off = au[n_au:]
+        _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, off, nU - n_au)
+        Pmax0, rmax0 = 1.0, 1e-9
+        for e in off:
+            for i in range(r_off[e], r_off[e] + u_nr[e]):
+                Pmax0 = max(Pmax0, abs(Pc[i]))
+                rmax0 = max(rmax0, abs(r[i]))
 
         # -- the wheel-rail compatibility loop --------------------------------------------
         iters = 0
