@@ -180,3 +180,46 @@ def test_default_time_step_resolves_what_matters():
     f_contact = s27.units[0].model.natural_frequencies().max()
     assert "contact springs" in what27 and dt27 == pytest.approx(1 / (10 * f_contact))
     assert dt27 < 0.5e-3 and "coarse" in s27.warnings[0]  # 1 ms misses the contact modes
+
+
+def test_kernel_packs_rail_rates_only_where_units_feel_them():
+    """The kernel differentiates the rail motion only as far as some unit needs: wheelsets on
+    creep dampers feel the lateral rail velocity (level 1: r and the lateral r' in their rail
+    state), rail-following wheelsets with mass also the acceleration (level 2), and the direct
+    coupling always forms both."""
+    def packed(model, **kw):
+        sc = scenario(model, **kw)
+        system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+        return system, kernel.pack(system)
+
+    system, arr = packed("ktx-power-car")
+    assert arr["derivatives"] == 1
+    unit = system.units[0]
+    nr = unit.model.n_rail
+    # the rail state: every r, and r' where H_v or S_v has a non-zero column (lateral inputs)
+    used_v = np.flatnonzero(np.any(unit.H[1] != 0, axis=0) | np.any(unit.S[1] != 0, axis=0))
+    assert 0 < len(used_v) < nr
+    assert arr["x_n"][arr["u_tab"][0]] == nr + len(used_v)
+    assert packed("etr500y-passenger-car")[1]["derivatives"] == 2
+    assert packed("etr500y-passenger-car", coupling="direct")[1]["derivatives"] == 2
+
+
+def test_points_hold_at_most_four_rows():
+    """Inputs at the same x share a point, one row per input class; a point with more than
+    four classes is split into points at the same x (the kernel evaluates four rows at once)."""
+    from types import SimpleNamespace
+
+    n, w = 5, 7
+    x = np.tile(np.linspace(0.0, 1.0, n)[:, None], (1, w))
+    x[:, 6] += 0.5  # the last input is elsewhere
+    system = SimpleNamespace(x=x, n_inputs=w, input_track=np.zeros(w, dtype=int),
+                             input_vx=np.ones(w))
+    in_class = np.array([0, 1, 2, 3, 4, 1, 0])
+    pts = kernel._points(system, in_class)
+    assert len(pts["p_col"]) == 3 and list(pts["p_nrow"]) == [4, 1, 1]
+    rows = pts["in_row"].astype(int)
+    # inputs of one class at one x share a row; every row holds its input's class
+    assert rows[1] == rows[5] and len(set(rows[:5])) == 5
+    for i in range(w):
+        assert pts["row_class"][rows[i] // 4, rows[i] % 4] == in_class[i]
+        assert np.array_equal(x[:, pts["p_col"][rows[i] // 4]], x[:, i])
