@@ -13,7 +13,10 @@ What keeps a step cheap:
   inputs with the same rail-level shape (the two lateral inputs of an axle) share one shape
   *row*: rail motion and modal forces are evaluated per row, not per input;
 * vehicles enter only through their condensed step matrices (eqs. 1-2 of ``system.py``), so an
-  iteration of the wheel-rail loop is a few small matrix-vector products per unit;
+  iteration of the wheel-rail loop is a few small matrix-vector products per unit: one per
+  unit, H_x over its *rail state* (the entries of r, r', r'' its H or S multiply);
+* units with no input on the bridge are left out of the iteration: their rail motion does not
+  depend on q, so their forces are computed once per step;
 * identical units (same model, same contact state) share one set of step matrices (a *table*
   entry), so 20 cars of one kind touch the memory of one; the matrices that are sparse by
   construction (M_ff diagonal for rigid bodies at their CG, C_ff, B = c0 M_rf + c1 C_rf + K_rf)
@@ -116,7 +119,7 @@ def _row_dots(p_n, p_idx, A, vec, out):
 
     The four rows of a point are accumulated together, one active mode at a time (the mode's
     value loaded once, four independent sums): no horizontal reduction per row, which for ~10
-    active modes cost more than the products (2.0 -> 1.2 us per pass on perf_ref)."""
+    active modes cost more than the products (in isolation, perf_ref's points: 2.0 -> 1.2 us)."""
     for p in range(p_n.shape[0]):
         s0 = 0.0
         s1 = 0.0
