@@ -736,8 +736,8 @@ class _Tables:
             flag[k] = bool(np.any(unit.H[k + 1] != 0) or np.any(unit.S[k + 1] != 0))
         Kinv = np.zeros((nmax, nmax))
         Kinv[:n, :n] = unit.Kinv
-        cols = [(k, b) for k in range(3) for b in range(nr)
-                if np.any(Hm[k, :, b] != 0) or np.any(Sm[k, :, b] != 0)]
+        used = (np.any(Hm != 0, axis=1) | np.any(Sm != 0, axis=1))[:, :nr]  # (3, nr)
+        cols = [(int(k), int(b)) for k, b in zip(*np.nonzero(used), strict=True)]
         x_idx = np.array([k * self.w + b for k, b in cols], dtype=np.int64)
         Hx = np.array([Hm[k, :, b] for k, b in cols]).T.reshape(rmax, len(cols))
         Sx = np.array([Sm[k, :, b] for k, b in cols]).T.reshape(nmax, len(cols))
@@ -746,7 +746,7 @@ class _Tables:
                  w=_csr([unit.Mff, unit.Cff], [0, nmax]),
                  ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
         key = b"".join(v.tobytes() for name, v in e.items() if name not in ("w", "ph"))
-        key += repr((e["w"], e["ph"])).encode()
+        key += b"".join(repr(x.shape).encode() + x.tobytes() for x in e["w"] + e["ph"])
         return e, key
 
     def arrays(self) -> dict:
@@ -766,15 +766,18 @@ class _Tables:
             out["Hx"][t, :, :nx] = e["Hx"]
             out["Sx"][t, :, :nx] = e["Sx"]
         for name, rows in (("w", self.nmax), ("ph", self.rmax)):
-            width = max([len(row[0]) for e in E for row in e[name]] + [1])
+            width = max([e[name][1].shape[1] for e in E if len(e[name])] + [1])
             nnz = np.zeros((len(E), rows), dtype=np.int64)
             col = np.zeros((len(E), rows, width), dtype=np.int64)
             val = np.zeros((len(E), rows, width))
             for t, e in enumerate(E):
-                for a, (cols, vals) in enumerate(e[name]):
-                    nnz[t, a] = len(cols)
-                    col[t, a, : len(cols)] = cols
-                    val[t, a, : len(cols)] = vals
+                if not len(e[name]):  # the placeholder entry
+                    continue
+                e_nnz, e_col, e_val = e[name]
+                nr, nw = e_col.shape
+                nnz[t, :nr] = e_nnz
+                col[t, :nr, :nw] = e_col
+                val[t, :nr, :nw] = e_val
             out[name + "_nnz"], out[name + "_col"], out[name + "_val"] = nnz, col, val
         return out
 
@@ -786,17 +789,23 @@ def _pad(v, n):
 
 
 def _csr(blocks, offsets):
-    """Rows of [A_0 A_1 ...] as (columns, values) of their non-zeros, block k's columns shifted
-    by offsets[k]."""
-    rows = []
-    for a in range(blocks[0].shape[0]):
-        cols, vals = [], []
-        for A, off in zip(blocks, offsets, strict=True):
-            nz = np.flatnonzero(A[a])
-            cols += (nz + off).tolist()
-            vals += A[a, nz].tolist()
-        rows.append((tuple(cols), tuple(vals)))
-    return rows
+    """The non-zeros of the rows of [A_0 A_1 ...], block k's columns shifted by offsets[k]:
+    (nnz per row, columns, values), the last two padded to the widest row, columns ascending.
+    Vectorised: a rough-track run packs a new contact state at every wheel lift."""
+    n_rows = blocks[0].shape[0]
+    found = [(np.nonzero(A), A, off) for A, off in zip(blocks, offsets, strict=True)]
+    r = np.concatenate([rc[0] for rc, _, _ in found]).astype(np.int64)
+    c = np.concatenate([rc[1] + off for rc, _, off in found]).astype(np.int64)
+    v = np.concatenate([A[rc] for rc, A, _ in found])
+    order = np.lexsort((c, r))
+    r, c, v = r[order], c[order], v[order]
+    nnz = np.bincount(r, minlength=n_rows).astype(np.int64)
+    width = max(int(nnz.max()) if n_rows else 0, 1)
+    pos = np.arange(len(r)) - np.repeat(np.cumsum(nnz) - nnz, nnz)
+    col = np.zeros((n_rows, width), dtype=np.int64)
+    val = np.zeros((n_rows, width))
+    col[r, pos], val[r, pos] = c, v
+    return nnz, col, val
 
 
 def pack(system) -> dict:
