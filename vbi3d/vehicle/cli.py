@@ -63,6 +63,9 @@ def _show(args) -> int:
     for i, (x, P) in enumerate(zip(data["axle_positions_m"], data["static_axle_loads_N"],
                                    strict=True)):
         print(f"  {i + 1:4d}  {x:12.3f}  {P / 1e3:14.2f}")
+    if any(c.creep for u in train.units for c in u.contacts):
+        print("  lateral wheel-rail contact: linear creep, a damper f22 / V set by the run's "
+              "speed (undamped modes below: wheelsets on the gravitational stiffness only)")
     if "mode_labels" in data:
         print("  natural frequencies with the rails fixed [Hz] (dominant DOF):")
         for f, lab in zip(data["frequencies_hz"], data["mode_labels"], strict=True):
