@@ -1,6 +1,7 @@
 """The reference performance problem of issue 5.
 
-20 cars with wheelset DOFs (27 each, one-sided Hertz contact) over ten 32 m simply supported
+20 cars with wheelset DOFs (27 each, one-sided Hertz contact vertically, linear creep
+laterally, or a lateral spring with --lateral-contact spring) over ten 32 m simply supported
 spans modelled with 100 modes (vertical, lateral, torsional), eccentric track, FRA class 6
 random irregularities, 300 km/h, dt = 1 ms, until the train has left the bridge.
 
@@ -8,7 +9,7 @@ Prints the timings and, last, one JSON line: wall_s (the time loop), steps, step
 iterations_per_step, compile_s (JIT compilation on first use; 0 when the cache is warm),
 setup_s (building the system: modes, condensation, irregularity under every wheel).
 
-    python benchmarks/perf_ref.py [--numpy] [--cars N] [--modes M]
+    python benchmarks/perf_ref.py [--numpy] [--cars N] [--modes M] [--lateral-contact spring]
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import time
 import numpy as np
 
 
-def scenario(n_cars: int, n_modes: int) -> dict:
+def scenario(n_cars: int, n_modes: int, lateral_contact: str = "creep") -> dict:
     return {
         "bridge": {
             "n_modes": n_modes,
@@ -37,7 +38,8 @@ def scenario(n_cars: int, n_modes: int) -> dict:
             },
         },
         "track": [{"name": "T1", "eccentricity_m": 2.5, "height_m": 1.0}],
-        "train": [{"model": "ktx-power-car", "track": "T1", "speed_kmh": 300.0}],
+        "train": [{"model": "ktx-power-car", "track": "T1", "speed_kmh": 300.0,
+                   "parameters": {"lateral_contact": lateral_contact}}],
         "irregularity": {"kind": "fra-psd", "fra_class": 6, "seed": 1},
         "analysis": {"dt_s": 1e-3, "free_vibration_s": 0.0, "approach_m": 0.0},
         "output": {"sections_m": [16.0, 176.0]},
@@ -49,6 +51,9 @@ def main() -> None:
     ap.add_argument("--numpy", action="store_true", help="time the reference NumPy loop")
     ap.add_argument("--cars", type=int, default=20)
     ap.add_argument("--modes", type=int, default=100)
+    ap.add_argument("--lateral-contact", choices=("creep", "spring"), default="creep",
+                    help="the cars' lateral wheel-rail contact (default creep, the model "
+                         "default; spring: the problem as benchmarked in session 1)")
     args = ap.parse_args()
 
     from vbi3d.scenario import Scenario
@@ -58,7 +63,8 @@ def main() -> None:
     from vbi3d.vehicle.train import Train
 
     t0 = time.perf_counter()
-    sc = Scenario.from_dict(scenario(args.cars, args.modes), source="perf_ref")
+    sc = Scenario.from_dict(scenario(args.cars, args.modes, args.lateral_contact),
+                            source="perf_ref")
     run = sc.runs[0]
     car = run.train.units[0]
     train = Train(f"{args.cars} x {car.name}", (car,) * args.cars)
@@ -97,6 +103,7 @@ def main() -> None:
         "iterations_per_step": round(it, 3), "compile_s": round(compile_s, 3),
         "setup_s": round(setup_s, 3), "engine": "numpy" if args.numpy else "numba",
         "threads": os.environ.get("NUMBA_NUM_THREADS", "1"),
+        "lateral_contact": args.lateral_contact,
     }))
 
 
