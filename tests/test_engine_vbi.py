@@ -137,6 +137,30 @@ def test_iterative_and_direct_coupling_agree():
     np.testing.assert_allclose(it["contact/vertical"], di["contact/vertical"], rtol=1e-6)
 
 
+def test_iterative_and_direct_agree_with_creep_contacts_on_an_eccentric_track():
+    """A 27-DOF car on Hertz + creep contacts (the creep dampers couple the cars to the rail
+    *velocity*, whose sensitivity to q is 2/dt) over an eccentric track with an FRA class 6
+    profile and hunting: iteration and direct solve agree to 1e-6 of the largest force
+    (measured 8e-10 vertical, 5e-11 lateral)."""
+    def run(coupling):
+        return vbi3d.run({
+            "bridge": {"n_modes": 8, "damping_ratio": 0.02, "beam": {
+                "spans_m": [24.0], "elements_per_span": 12, "section": BOX}},
+            "track": [{"name": "T1", "eccentricity_m": 2.0, "height_m": 1.0}],
+            "train": [{"model": "ktx-power-car", "speed_kmh": 250.0, "hunting_amplitude_m": 3e-3}],
+            "irregularity": {"kind": "fra-psd", "fra_class": 6, "seed": 3},
+            "analysis": {"coupling": coupling, "free_vibration_s": 0.1, "approach_m": 21.0},
+            "output": {"sections_m": [12.0]},
+        })
+
+    it, di = run("iterative"), run("direct")
+    assert di["solver/iterations"][1:].max() == 1 and it["solver/iterations"][1:].max() > 1
+    for key in ("contact/vertical", "contact/lateral"):
+        scale = np.abs(di[key]).max()
+        np.testing.assert_allclose(it[key], di[key], rtol=0, atol=1e-6 * scale)
+    assert np.abs(di["contact/lateral"]).max() > 1e3  # the lateral contact is working
+
+
 def test_halving_the_time_step_changes_maxima_little():
     """dt = 1 ms -> 0.5 ms: maxima of mid-span deflection and sprung-mass acceleration change
     by < 0.5 % (issue 5)."""
