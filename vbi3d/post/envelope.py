@@ -157,6 +157,18 @@ class Envelope:
             cols[k] = _parse_column(raw)
         return cls(cols)
 
+    @classmethod
+    def read_study(cls, folder: str | Path) -> Envelope:
+        """The envelope of a sweep folder (``STUDY/envelope.csv``); a clear error if it is not
+        one."""
+        from vbi3d.config import InputError
+
+        csv = Path(folder) / "envelope.csv"
+        if not csv.is_file():
+            raise InputError(str(folder), "", "no envelope.csv: not a study folder written by "
+                                              "'vbi3d sweep'")
+        return cls.read_csv(csv)
+
     def to_hdf5(self, path: str | Path) -> Path:
         """Write an HDF5 file: one dataset per column with a ``units`` attribute."""
         import json

@@ -448,11 +448,8 @@ def plot_study(folder: str | Path, out: str | Path | None = None, *, fmt: str = 
     from vbi3d.post.envelope import Envelope
 
     folder = Path(folder)
-    csv = folder / "envelope.csv"
-    if not csv.is_file():
-        raise InputError(str(folder), "", "no envelope.csv: not a study folder written by "
-                                          "'vbi3d sweep'")
-    env = Envelope.read_csv(csv)
+    env = Envelope.read_study(folder)
     if not len(env) or "speed_kmh" not in env:
-        raise InputError(str(csv), "speed_kmh", "the envelope has no rows or no speed_kmh column")
+        raise InputError(str(folder / "envelope.csv"), "speed_kmh",
+                         "the envelope has no rows or no speed_kmh column")
     return plot_envelope(env, out or folder, fmt=fmt, title=folder.name)

@@ -302,16 +302,11 @@ def _checks_block(rep: Report, result) -> None:
 # -- a study ----------------------------------------------------------------------------------
 def study_report(folder: Path) -> Report:
     """Study, scenario, modes, envelope peaks and table, screening checks and envelope figures."""
-    from vbi3d.config import InputError
     from vbi3d.post import plots
     from vbi3d.post.envelope import Envelope
 
     folder = Path(folder)
-    csv = folder / "envelope.csv"
-    if not csv.is_file():
-        raise InputError(str(folder), "", "no envelope.csv: not a study folder written by "
-                                          "'vbi3d sweep'")
-    env = Envelope.read_csv(csv)
+    env = Envelope.read_study(folder)
     meta = {}
     if (folder / "study.json").is_file():
         meta = json.loads((folder / "study.json").read_text())

@@ -215,7 +215,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
             model = unit.model
             full = np.concatenate([u[unit.dofs], r_tot[unit.inputs]])
             for j, c in enumerate(model.contacts):
-                i = unit.inputs[model.rail_names.index(_rail_name(model, c))]
+                i = unit.inputs[model.contact_inputs[j]]
                 h.gap[step, i] = c.w @ full
                 h.lifted[step, i] = j in unit.open_mask
         h.steps_done = step + 1
@@ -258,10 +258,6 @@ def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
     )
 
 
-def _rail_name(model, contact) -> str:
-    if model.dimension == "2d":
-        return f"axle{contact.axle + 1}.{contact.direction}"
-    return f"axle{contact.axle + 1}.{contact.side}.{contact.direction}"
 
 
 def _update_contacts(unit, u1, ud1, r, rd, system) -> bool:

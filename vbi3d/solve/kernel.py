@@ -252,6 +252,7 @@ def _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
                 acc += He[a, b] * xb[b]
             Pc[o + a] = Ph[o + a] + acc
 
+
 @_njit
 def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
                     ph_nnz, ph_col, ph_val, vm, vc, z, wv, hu, Ph):
@@ -300,6 +301,7 @@ def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
             for b in range(xb.shape[0]):
                 acc += Se[a, b] * xb[b]
             u1[o + a] = hu[o + a] + acc
+
 
 @_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
@@ -844,14 +846,13 @@ def pack(system) -> dict:
     nnz = max([int(np.count_nonzero(c.w)) for _, _, c in contacts] + [1])
     arrays.update(c_nnz=np.zeros(nC, dtype=np.int64), c_col=np.zeros((nC, nnz), dtype=np.int64),
                   c_val=np.zeros((nC, nnz)))
-    for cc, (e, _, c) in enumerate(contacts):
+    for cc, (e, j, c) in enumerate(contacts):
         unit = units[e]
         cols = np.flatnonzero(c.w)
         arrays["c_nnz"][cc] = len(cols)
         arrays["c_col"][cc, : len(cols)] = cols
         arrays["c_val"][cc, : len(cols)] = c.w[cols]
-        name = _contact_rail(unit.model, c)
-        arrays["c_input"][cc] = unit.inputs[unit.model.rail_names.index(name)]
+        arrays["c_input"][cc] = unit.inputs[unit.model.contact_inputs[j]]
     (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], t_coef, arrays["t_act"],
      arrays["t_nact"]) = _track_arrays(system)
     in_class, arrays["k_coef"] = _input_classes(system, t_coef, arrays["t_act"],
@@ -869,15 +870,6 @@ def _derivatives(arrays) -> int:
     0: how far the kernel differentiates the rail motion."""
     used = arrays["m_flag"][arrays["u_tab"]]
     return 2 if used[:, 1].any() else int(bool(used[:, 0].any()))
-
-
-def _contact_rail(model, c) -> str:
-    rail = getattr(c, "rail", None)
-    if rail:
-        return rail
-    if model.dimension == "2d":
-        return f"axle{c.axle + 1}.{c.direction}"
-    return f"axle{c.axle + 1}.{c.side}.{c.direction}"
 
 
 def run_compiled(system, history, progress=None, chunk: int = 500):

@@ -476,15 +476,18 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
     M, C, K = unit._dense
     lifted = {(model.contacts[j].axle, model.contacts[j].side) for j in open_mask}
     removed = [j for j, c in enumerate(model.contacts) if (c.axle, c.side) in lifted]
-    if removed:  # K - sum_j k_j w_j w_j^T, C - sum_j c_j w_j w_j^T
+    if removed:
         terms = [unit._contact_terms[j] for j in removed]
         flat = np.concatenate([t[0] for t in terms])
         ww = np.concatenate([t[1] for t in terms])
         sizes = [len(t[1]) for t in terms]
-        for coef in ("k", "c"):
-            weights = ww * np.repeat([getattr(model.contacts[j], coef) for j in removed], sizes)
-            delta = np.bincount(flat, weights, minlength=nq * nq).reshape(nq, nq)
-            K, C = (K - delta, C) if coef == "k" else (K, C - delta)
+
+        def without(A, coefs):  # A - sum_j coef_j w_j w_j^T over the removed contacts
+            weights = ww * np.repeat(coefs, sizes)
+            return A - np.bincount(flat, weights, minlength=nq * nq).reshape(nq, nq)
+
+        K = without(K, [model.contacts[j].k for j in removed])
+        C = without(C, [model.contacts[j].c for j in removed])
     g = np.asarray(model.gravity, dtype=float)
     c0, c1, *_ = nm.c
     static = unit._static

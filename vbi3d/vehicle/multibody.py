@@ -269,6 +269,11 @@ class VehicleModel:
         except ValueError:
             raise KeyError(f"{self.name}: no DOF or rail input {name!r}") from None
 
+    @cached_property
+    def contact_inputs(self) -> np.ndarray:
+        """For each contact, the position of its rail input in ``rail_names``."""
+        return np.array([self.rail_names.index(c.rail) for c in self.contacts], dtype=int)
+
     def rail_index(self, axle: int, side: str | None = None, direction: str = "z") -> int:
         """Position in [free, rail] of the rail input of 0-based ``axle`` (``side`` in 3D)."""
         if self.dimension == "2d":
@@ -304,8 +309,7 @@ class VehicleModel:
         ``f22 / V`` between wheel and rail.  Returns ``self`` when there is nothing to add;
         the result has no creep left, so applying it twice changes nothing.
         """
-        creeping = [c for c in self.contacts if c.creep]
-        if not creeping:
+        if not any(c.creep for c in self.contacts):
             return self
         if not speed > 0:
             raise ValueError(f"{self.name}: creep contacts need a speed > 0, got {speed} m/s")

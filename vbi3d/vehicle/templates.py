@@ -324,8 +324,9 @@ class _Running:
                                      "a lateral spring contact_ky_N_m (stiff: an upper bound)")
     creep_f22_N: float = param(0.0, doc="Kalker lateral creep coefficient per wheel; 0: from "
                                         "the Hertz contact at the static wheel load [N]")
-    conicity: float = param(0.05, positive=True, doc="equivalent conicity, for the gravitational stiffness "
-                                      "(assumed typical 0.05) [-]")
+    conicity: float = param(0.05, positive=True,
+                            doc="equivalent conicity, for the gravitational stiffness "
+                                "(assumed typical 0.05) [-]")
     wheelsets: str = param("", choices=("", "rail", "dofs"),
                            doc='"rail": wheelsets follow the rail (no DOFs); "dofs": wheelsets '
                                'y, z, roll on wheel-rail contacts; "": the template\'s own '
