@@ -137,28 +137,58 @@ def test_iterative_and_direct_coupling_agree():
     np.testing.assert_allclose(it["contact/vertical"], di["contact/vertical"], rtol=1e-6)
 
 
+@functools.cache
+def _creep_eccentric(coupling: str, tolerance: float = 1e-8):
+    return vbi3d.run({
+        "bridge": {"n_modes": 8, "damping_ratio": 0.02, "beam": {
+            "spans_m": [24.0], "elements_per_span": 12, "section": BOX}},
+        "track": [{"name": "T1", "eccentricity_m": 2.0, "height_m": 1.0}],
+        "train": [{"model": "ktx-power-car", "speed_kmh": 250.0, "hunting_amplitude_m": 3e-3}],
+        "irregularity": {"kind": "fra-psd", "fra_class": 6, "seed": 3},
+        "analysis": {"coupling": coupling, "free_vibration_s": 0.1, "approach_m": 21.0,
+                     "tolerance": tolerance},
+        "output": {"sections_m": [12.0]},
+    })
+
+
 def test_iterative_and_direct_agree_with_creep_contacts_on_an_eccentric_track():
     """A 27-DOF car on Hertz + creep contacts (the creep dampers couple the cars to the rail
     *velocity*, whose sensitivity to q is 2/dt) over an eccentric track with an FRA class 6
     profile and hunting: iteration and direct solve agree to 1e-6 of the largest force
     (measured 8e-10 vertical, 5e-11 lateral)."""
-    def run(coupling):
-        return vbi3d.run({
-            "bridge": {"n_modes": 8, "damping_ratio": 0.02, "beam": {
-                "spans_m": [24.0], "elements_per_span": 12, "section": BOX}},
-            "track": [{"name": "T1", "eccentricity_m": 2.0, "height_m": 1.0}],
-            "train": [{"model": "ktx-power-car", "speed_kmh": 250.0, "hunting_amplitude_m": 3e-3}],
-            "irregularity": {"kind": "fra-psd", "fra_class": 6, "seed": 3},
-            "analysis": {"coupling": coupling, "free_vibration_s": 0.1, "approach_m": 21.0},
-            "output": {"sections_m": [12.0]},
-        })
-
-    it, di = run("iterative"), run("direct")
+    it, di = _creep_eccentric("iterative"), _creep_eccentric("direct")
     assert di["solver/iterations"][1:].max() == 1 and it["solver/iterations"][1:].max() > 1
     for key in ("contact/vertical", "contact/lateral"):
         scale = np.abs(di[key]).max()
         np.testing.assert_allclose(it[key], di[key], rtol=0, atol=1e-6 * scale)
     assert np.abs(di["contact/lateral"]).max() > 1e3  # the lateral contact is working
+
+
+@pytest.mark.parametrize("tolerance", [1e-4, 1e-6])
+def test_iteration_error_stays_within_the_tolerance(tolerance):
+    """The iteration stops on an *estimate* of its error (docs/theory.md sec. 6). The forces of
+    a whole run with a loose tolerance, against the exact solution of each step (the direct
+    solve), then differ by less than that tolerance times the largest force.  Measured: 4e-5
+    at 1e-4 and 4e-8 at 1e-6 vertically, 2e-6 and 1e-9 laterally."""
+    it, di = _creep_eccentric("iterative", tolerance), _creep_eccentric("direct")
+    for key in ("contact/vertical", "contact/lateral"):
+        scale = np.abs(di[key]).max()
+        np.testing.assert_allclose(it[key], di[key], rtol=0, atol=tolerance * scale)
+
+
+def test_error_estimate_of_a_contracting_sequence():
+    """For x_k = x* + theta^k e, the change x_k - x_(k-1) times theta / (1 - theta) is the
+    error x_k - x* exactly; before a contraction is known (theta = inf), or when the changes
+    grow, the estimate is the change itself."""
+    from vbi3d.solve.kernel import error_estimate
+
+    for theta in (1e-3, 0.1, 0.4):
+        k = 4
+        change = theta ** (k - 1) * (1.0 - theta)
+        assert error_estimate(change, theta) == pytest.approx(theta**k, rel=1e-12)
+    assert error_estimate(1e-5, np.inf) == 1e-5
+    assert error_estimate(1e-5, 2.0) == 1e-5
+    assert error_estimate(1e-5, 0.8) == 1e-5  # never looser than the plain test
 
 
 def test_halving_the_time_step_changes_maxima_little():

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vbi3d.solve.kernel import error_estimate
 from vbi3d.solve.system import CoupledSystem, condense, rail_shapes
 
 __all__ = ["integrate", "StepFailure", "RawHistory"]
@@ -232,15 +233,19 @@ def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
     omega_r = 1.0
     res_prev = None
     P_prev = r_prev = None
-    dP = dr = np.inf
+    error = np.inf
+    change_prev, theta_prev = 0.0, np.inf
     for it in range(1, analysis.max_iterations + 1):
         P, r = rail_forces(q1)
         q_new = (psi.T @ P + hist_b) / kb
         res = q_new - q1
         if P_prev is not None:
-            dP = np.max(np.abs(P - P_prev)) / max(np.max(np.abs(P)), 1.0)
-            dr = np.max(np.abs(r - r_prev)) / max(np.max(np.abs(r)), 1e-9)
-            if dP <= tol and dr <= tol:
+            change = max(np.max(np.abs(P - P_prev)) / max(np.max(np.abs(P)), 1.0),
+                         np.max(np.abs(r - r_prev)) / max(np.max(np.abs(r)), 1e-9))
+            theta = change / change_prev if change_prev > 0.0 else np.inf
+            error = error_estimate(change, max(theta, theta_prev))
+            change_prev, theta_prev = change, theta
+            if error <= tol:
                 return q1, P, r, it
         if res_prev is not None:
             dres = res - res_prev
@@ -251,9 +256,9 @@ def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
         P_prev, r_prev = P, r
         q1 = q1 + omega_r * res
     raise StepFailure(
-        step, time, float(max(dP, dr)),
+        step, time, float(error),
         f"wheel-rail iteration did not converge at step {step} (t = {time:.5f} s): relative "
-        f"change {max(dP, dr):.2e} > tolerance {tol:.1e} after {analysis.max_iterations} "
+        f"error {error:.2e} > tolerance {tol:.1e} after {analysis.max_iterations} "
         "iterations; reduce the time step or use coupling = \"direct\"",
     )
 

@@ -36,7 +36,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; the NumPy loop still works
     numba = None
 
-__all__ = ["pack", "run_compiled", "AVAILABLE"]
+__all__ = ["pack", "run_compiled", "error_estimate", "AVAILABLE"]
 
 AVAILABLE = numba is not None
 
@@ -304,6 +304,18 @@ def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
 
 
 @_njit
+def error_estimate(change, theta):
+    """Error of an iterate of the wheel-rail loop, from the change its pass made and the
+    contraction theta of the iteration (the largest ratio of successive changes seen in the
+    last two passes): theta / (1 - theta) * change bounds the distance to the fixed point of a
+    map contracting by theta.  Without a contraction yet (or none below 1) the change itself
+    is the measure, as in a plain test on successive iterates."""
+    if theta < 1.0:
+        return min(change, theta / (1.0 - theta) * change)
+    return change
+
+
+@_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             kb, two_zw,
             t_x0, t_len, t_nseg, t_act, t_nact, k_coef,
@@ -368,6 +380,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     R2 = np.empty((w, m))
     rhs = np.empty(m)
     p0 = np.empty(w)
+    changes = np.zeros(2)
 
     for step in range(start, stop):
         _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
@@ -471,6 +484,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             converged = True
         omega_r = 1.0
         have_prev = False
+        changes[0], changes[1] = 0.0, 0.0  # the last contraction ratio and change
         fresh = False  # r, rd, ra and Pc belong to the accepted q1
         while not converged:
             iters += 1
@@ -485,8 +499,12 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                 break
             if have_prev:
                 # changes from the previous iterate (the units off the bridge change nothing:
-                # their share of the scales is in Pmax0, rmax0)
-                resid = max(dP / max(Pmax, Pmax0), dr / max(rmax, rmax0))
+                # their share of the scales is in Pmax0, rmax0), and the error estimate of
+                # the iterate they belong to (see error_estimate)
+                change = max(dP / max(Pmax, Pmax0), dr / max(rmax, rmax0))
+                theta = change / changes[1] if changes[1] > 0.0 else np.inf
+                resid = error_estimate(change, max(theta, changes[0]))
+                changes[0], changes[1] = theta, change
                 if resid <= tol:
                     converged = True
                     fresh = True
@@ -917,7 +935,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             t = system.time[at]
             return "failed", (
                 f"wheel-rail iteration did not converge at step {at} (t = {t:.5f} s): relative "
-                f"change {resid:.2e} > tolerance {a.tolerance:.1e} after {a.max_iterations} "
+                f"error {resid:.2e} > tolerance {a.tolerance:.1e} after {a.max_iterations} "
                 "iterations; reduce the time step or use coupling = \"direct\""
             )
         if code == CONTACT_CHANGED:

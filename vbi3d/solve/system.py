@@ -101,7 +101,9 @@ class Analysis:
         Fixed-point iteration of the wheel-rail compatibility (with Aitken relaxation) or one
         linear solve of the coupled step.
     tolerance : float
-        Convergence of the iteration: relative change of rail displacements and forces.
+        Convergence of the iteration: estimated relative error of the rail displacements
+        and forces (their change between iterations times the observed contraction
+        theta / (1 - theta); the change itself until a contraction is known).
     max_iterations : int
     """
 
