@@ -324,7 +324,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             u_tab, u_n, u_nr, u_off, r_off,
             Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
             Sx, Hm,
-            c_unit, c_nnz, c_col, c_val, c_k, c_c, c_one, c_open, c_input,
+            c_fi, c_fv, c_ri, c_rv, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
             want_open):
     c0, c1, c2, c3, c4, c5 = c[0], c[1], c[2], c[3], c[4], c[5]
@@ -543,21 +543,17 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             ua1[k] = c0 * du - c2 * UD[(step - 1) & 1, k] - c3 * UA[step - 1, k]
         # one-sided contacts: open in tension, close on penetration
         changed = False
-        for cc in range(c_unit.shape[0]):
-            # relative displacement wheel - rail: a sparse row over the unit's [free, rail]
-            e = c_unit[cc]
-            n, o, orr = u_n[e], u_off[e], r_off[e]
+        for cc in range(c_k.shape[0]):
+            # relative displacement wheel - rail: a sparse row over the free DOFs and one over
+            # the rail inputs (absolute indices; padding has weight 0)
             gap = 0.0
             gv = 0.0
-            for a in range(c_nnz[cc]):
-                col = c_col[cc, a]
-                val = c_val[cc, a]
-                if col < n:
-                    gap += val * u1[o + col]
-                    gv += val * ud1[o + col]
-                else:
-                    gap += val * r[orr + col - n]
-                    gv += val * rd[orr + col - n]
+            for a in range(c_fi.shape[1]):
+                gap += c_fv[cc, a] * u1[c_fi[cc, a]]
+                gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
+            for a in range(c_ri.shape[1]):
+                gap += c_rv[cc, a] * r[c_ri[cc, a]]
+                gv += c_rv[cc, a] * rd[c_ri[cc, a]]
             GAP[step, c_input[cc]] = gap
             want_open[cc] = c_open[cc]
             if c_one[cc]:
@@ -861,16 +857,21 @@ def pack(system) -> dict:
         c_input=np.zeros(nC, dtype=np.int64),
         c_index=[(e, j) for e, j, _ in contacts],
     )
-    nnz = max([int(np.count_nonzero(c.w)) for _, _, c in contacts] + [1])
-    arrays.update(c_nnz=np.zeros(nC, dtype=np.int64), c_col=np.zeros((nC, nnz), dtype=np.int64),
-                  c_val=np.zeros((nC, nnz)))
-    for cc, (e, j, c) in enumerate(contacts):
-        unit = units[e]
+    # a contact's relative displacement w . [free, rail] as two sparse rows with absolute
+    # indices, into the vehicles' DOFs and into the rail inputs (padded with weight 0)
+    rows = []
+    for e, j, c in contacts:
+        unit, n = units[e], units[e].model.n_dofs
         cols = np.flatnonzero(c.w)
-        arrays["c_nnz"][cc] = len(cols)
-        arrays["c_col"][cc, : len(cols)] = cols
-        arrays["c_val"][cc, : len(cols)] = c.w[cols]
-        arrays["c_input"][cc] = unit.inputs[unit.model.contact_inputs[j]]
+        free, rail = cols[cols < n], cols[cols >= n]
+        rows.append((unit.dofs[free], c.w[free], unit.inputs[rail - n], c.w[rail]))
+        arrays["c_input"][len(rows) - 1] = unit.inputs[unit.model.contact_inputs[j]]
+    for name, k in (("c_f", 0), ("c_r", 2)):
+        width = max([len(row[k]) for row in rows] + [1])
+        idx, val = np.zeros((nC, width), dtype=np.int64), np.zeros((nC, width))
+        for cc, row in enumerate(rows):
+            idx[cc, :len(row[k])], val[cc, :len(row[k])] = row[k], row[k + 1]
+        arrays[name + "i"], arrays[name + "v"] = idx, val
     (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], t_coef, arrays["t_act"],
      arrays["t_nact"]) = _track_arrays(system)
     in_class, arrays["k_coef"] = _input_classes(system, t_coef, arrays["t_act"],
@@ -925,7 +926,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
             arr["Kinv"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"], arr["x_n"],
             arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"],
-            arr["c_unit"], arr["c_nnz"], arr["c_col"], arr["c_val"], arr["c_k"], arr["c_c"],
+            arr["c_fi"], arr["c_fv"], arr["c_ri"], arr["c_rv"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
             history.r, history.iterations, history.lifted, history.gap, want_open,
