@@ -44,9 +44,12 @@ FINISHED, CONTACT_CHANGED, NOT_CONVERGED = 0, 1, 2
 
 
 def _njit(fn):
+    # error_model="numpy": a division by zero gives inf/nan instead of raising, so numba does
+    # not test every division (none is expected: the kernel's divisors are lengths, stiffnesses
+    # and guarded changes); measured 0.98-0.995 of the time on perf_ref
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, fastmath=True)(fn)
+    return numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")(fn)
 
 
 @_njit
