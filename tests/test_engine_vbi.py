@@ -178,17 +178,17 @@ def test_iteration_error_stays_within_the_tolerance(tolerance):
 
 def test_error_estimate_of_a_contracting_sequence():
     """For x_k = x* + theta^k e, the change x_k - x_(k-1) times theta / (1 - theta) is the
-    error x_k - x* exactly; before a contraction is known (theta = inf), or when the changes
-    grow, the estimate is the change itself."""
+    error x_k - x* exactly, for fast (1e-3) and slow (0.9) contraction alike; before a
+    contraction is known (theta = inf), or when the changes grow, the estimate is the change
+    itself."""
     from vbi3d.solve.kernel import error_estimate
 
-    for theta in (1e-3, 0.1, 0.4):
+    for theta in (1e-3, 0.1, 0.4, 0.9):
         k = 4
         change = theta ** (k - 1) * (1.0 - theta)
         assert error_estimate(change, theta) == pytest.approx(theta**k, rel=1e-12)
     assert error_estimate(1e-5, np.inf) == 1e-5
     assert error_estimate(1e-5, 2.0) == 1e-5
-    assert error_estimate(1e-5, 0.8) == 1e-5  # never looser than the plain test
 
 
 def test_halving_the_time_step_changes_maxima_little():

@@ -309,12 +309,14 @@ def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
 @_njit
 def error_estimate(change, theta):
     """Error of an iterate of the wheel-rail loop, from the change its pass made and the
-    contraction theta of the iteration (the largest ratio of successive changes seen in the
-    last two passes): theta / (1 - theta) * change bounds the distance to the fixed point of a
-    map contracting by theta.  Without a contraction yet (or none below 1) the change itself
-    is the measure, as in a plain test on successive iterates."""
+    contraction theta of the iteration (the larger ratio of successive changes of the last two
+    passes): theta / (1 - theta) * change bounds the distance to the fixed point of a map
+    contracting by theta.  It is smaller than the change when theta < 1/2 (the iteration stops
+    earlier than a test on the change would) and larger when the iteration converges slowly
+    (it stops later).  Without a contraction yet, or when the changes grow (at round-off), the
+    change itself is the measure, as in a plain test on successive iterates."""
     if theta < 1.0:
-        return min(change, theta / (1.0 - theta) * change)
+        return theta / (1.0 - theta) * change
     return change
 
 
