@@ -227,7 +227,9 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
 
 
 def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
-    """Fixed-point iteration on the modal coordinates with Aitken relaxation."""
+    """Fixed-point iteration on the modal coordinates with Aitken relaxation, stopped when the
+    estimated error of the rail forces and displacements is within the tolerance
+    (:func:`~vbi3d.solve.kernel.error_estimate`, docs/theory.md sec. 6)."""
     tol = analysis.tolerance
     q1 = q_guess
     omega_r = 1.0

@@ -102,8 +102,8 @@ class Analysis:
         linear solve of the coupled step.
     tolerance : float
         Convergence of the iteration: estimated relative error of the rail displacements
-        and forces (their change between iterations times the observed contraction
-        theta / (1 - theta); the change itself until a contraction is known).
+        and forces (their change between iterations times theta / (1 - theta), theta the
+        observed contraction; the change itself until a contraction is known).
     max_iterations : int
     """
 
