@@ -865,12 +865,13 @@ def pack(system) -> dict:
     # a contact's relative displacement w . [free, rail] as two sparse rows with absolute
     # indices, into the vehicles' DOFs and into the rail inputs (padded with weight 0)
     rows = []
-    for e, j, c in contacts:
-        unit, n = units[e], units[e].model.n_dofs
+    for cc, (e, j, c) in enumerate(contacts):
+        unit = units[e]
+        n = unit.model.n_dofs
         cols = np.flatnonzero(c.w)
         free, rail = cols[cols < n], cols[cols >= n]
         rows.append((unit.dofs[free], c.w[free], unit.inputs[rail - n], c.w[rail]))
-        arrays["c_input"][len(rows) - 1] = unit.inputs[unit.model.contact_inputs[j]]
+        arrays["c_input"][cc] = unit.inputs[unit.model.contact_inputs[j]]
     for name, k in (("c_f", 0), ("c_r", 2)):
         width = max([len(row[k]) for row in rows] + [1])
         idx, val = np.zeros((nC, width), dtype=np.int64), np.zeros((nC, width))
