@@ -1,0 +1,118 @@
+"""Compare two versions of the compiled kernel by "chunk-min", on a machine whose speed drifts.
+
+Whole runs scatter by up to 2x on a shared machine; this compares the kernel in the tree with
+another version of kernel.py (e.g. ``git show REV:vbi3d/solve/kernel.py > /tmp/kernel_rev.py``)
+on the same coupled system:
+
+* each kernel runs the problem once, and every call of its time loop (one chunk of steps) is
+  recorded with its arguments;
+* each chunk is then replayed ``--repeats`` times per kernel, the two kernels alternating; a
+  replay recomputes the same steps from the same history rows (the velocity ring is restored
+  first), so it does the same work;
+* the fastest replay of each chunk is summed per kernel: the kernel's cost in the quiet
+  moments.  Repeats of the whole comparison agreed to about 1 % in session 3.
+
+    taskset -c 1 python benchmarks/chunk_min.py /tmp/kernel_rev.py             # perf_ref
+    taskset -c 1 python benchmarks/chunk_min.py /tmp/kernel_rev.py --cars 1 --modes 6
+    taskset -c 1 python benchmarks/chunk_min.py /tmp/kernel_rev.py --scenario S.toml
+
+Only runs without a change of contact state can be replayed (perf_ref has none); a chunk
+that ends on a contact change is refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+
+def _load(path: Path):
+    spec = importlib.util.spec_from_file_location("vbi3d.solve._kernel_other", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # (numba's cache pickles the module name)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _system(args):
+    from vbi3d.scenario import Scenario
+    from vbi3d.solve.system import build_system
+
+    if args.scenario:
+        sc = Scenario.from_file(args.scenario)
+        return build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    sys.path.insert(0, str(Path(__file__).parent))
+    import perf_ref
+
+    from vbi3d.vehicle.train import Train
+
+    sc = Scenario.from_dict(perf_ref.scenario(args.cars, args.modes, args.lateral_contact),
+                            source="perf_ref")
+    run = sc.runs[0]
+    car = run.train.units[0]
+    train = Train(f"{args.cars} x {car.name}", (car,) * args.cars)
+    runs = [type(run)(**{**run.__dict__, "train": train})]
+    return build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
+
+
+def _record(mod, system):
+    """Run the problem with kernel module mod; return its chunk calls (args, velocity ring)."""
+    from vbi3d.solve import engine
+
+    real, calls = mod._kernel, []
+
+    def recording(*args):
+        ring = args[-8].copy()  # the vehicles' velocity ring (UD) as the chunk found it
+        out = real(*args)
+        if out[0] != mod.FINISHED:
+            raise SystemExit("chunk_min: a chunk ended on a contact change or a failure; "
+                             "only runs without one can be replayed")
+        calls.append((args, ring))
+        return out
+
+    mod._kernel = recording
+    try:
+        mod.run_compiled(system, engine._start(system))
+    finally:
+        mod._kernel = real
+    return real, calls
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("other", type=Path, help="the other kernel.py to compare with")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--scenario", help="a scenario file instead of perf_ref")
+    ap.add_argument("--cars", type=int, default=20)
+    ap.add_argument("--modes", type=int, default=100)
+    ap.add_argument("--lateral-contact", choices=("creep", "spring"), default="creep")
+    args = ap.parse_args()
+
+    from vbi3d.solve import kernel
+
+    system = _system(args)
+    kernels = {"tree": _record(kernel, system), str(args.other): _record(_load(args.other),
+                                                                         system)}
+    n = min(len(calls) for _, calls in kernels.values())
+    total = dict.fromkeys(kernels, 0.0)
+    for i in range(n):
+        best = dict.fromkeys(kernels, float("inf"))
+        for _ in range(args.repeats):
+            for name, (real, calls) in kernels.items():
+                chunk_args, ring = calls[i]
+                chunk_args[-8][:] = ring
+                t0 = time.perf_counter()
+                real(*chunk_args)
+                best[name] = min(best[name], time.perf_counter() - t0)
+        for name in total:
+            total[name] += best[name]
+    a, b = total.values()
+    print(f"chunk-min over {n} chunks: tree {a:.4f} s, {args.other} {b:.4f} s, "
+          f"ratio tree / other {a / b:.3f}")
+
+
+if __name__ == "__main__":
+    main()
