@@ -213,7 +213,7 @@ def test_points_hold_at_most_four_rows():
     x = np.tile(np.linspace(0.0, 1.0, n)[:, None], (1, w))
     x[:, 6] += 0.5  # the last input is elsewhere
     system = SimpleNamespace(x=x, n_inputs=w, input_track=np.zeros(w, dtype=int),
-                             input_vx=np.ones(w))
+                             input_path=np.array([0, 0, 0, 0, 0, 0, 1]))
     in_class = np.array([0, 1, 2, 3, 4, 1, 0])
     pts = kernel._points(system, in_class)
     assert len(pts["p_col"]) == 3 and list(pts["p_nrow"]) == [4, 1, 1]

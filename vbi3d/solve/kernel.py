@@ -179,9 +179,7 @@ def _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
 
     * the rail displacement (and with derivatives >= 1 velocity, with 2 acceleration) under
       their inputs (eq. 3 of system.py and its time derivatives, convective terms included);
-    * their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), as one product H_x x over
-      the unit's rail state x: the entries of [r, r', r''] (rall) that a column of its H or S
-      multiplies (x_idx: their place in rall less the unit's offset).
+    * their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), by :func:`_rail_forces`.
 
     r (rall[:w]) and Pc are overwritten in place; returned are the largest changes of the
     two from what they held (the previous iterate) and their largest magnitudes, for the
@@ -189,11 +187,11 @@ def _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
     r0, rd0, ra0 whatever q1 is, their forces are set once per step."""
     w = r0.shape[0]
     _row_dots_d(p_n, p_idx, psi, dpsi, ddpsi, q1, s0, s1, s2, derivatives)
-    dP, Pmax, dr, rmax = 0.0, 0.0, 0.0, 0.0
+    dr, rmax = 0.0, 0.0
     for k in range(n_au):
         e = au[k]
-        t, o, nr = u_tab[e], r_off[e], u_nr[e]
-        for i in range(o, o + nr):
+        o = r_off[e]
+        for i in range(o, o + u_nr[e]):
             wr = in_row[i]
             v = s0[wr] + r0[i]
             dr = max(dr, abs(v - rall[i]))
@@ -204,19 +202,7 @@ def _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
             if derivatives >= 2:
                 vx = in_vx[i]
                 rall[2 * w + i] = c0 * s0[wr] + 2.0 * c1 * vx * s1[wr] + vx * vx * s2[wr] + ra0[i]
-        ix = x_idx[t]
-        for b in range(x_n[t]):
-            xb[b] = rall[ix[b] + o]
-        He = Hx[t]
-        for a in range(nr):
-            # over the padded width (zero columns; stale xb entries there meet zeros)
-            acc = 0.0
-            for b in range(xb.shape[0]):
-                acc += He[a, b] * xb[b]
-            v = Ph[o + a] + acc
-            dP = max(dP, abs(v - Pc[o + a]))
-            Pmax = max(Pmax, abs(v))
-            Pc[o + a] = v
+    dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
     return dP, Pmax, dr, rmax
 
 
@@ -239,21 +225,33 @@ def _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off):
 
 @_njit
 def _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au):
-    """P = P_h + H_x x for the units au[:n_au] at the rail motion in rall (see :func:`_pass`,
-    whose products these are: the same arithmetic, the same values)."""
+    """P = P_h + H_x x for the units au[:n_au] at the rail motion in rall, one product per
+    unit over its rail state x (see :func:`_rail_state`).  Pc is overwritten; returned are the
+    largest change of P from what Pc held and the largest |P| (the convergence test's)."""
+    dP, Pmax = 0.0, 0.0
     for k in range(n_au):
         e = au[k]
         t, o, nr = u_tab[e], r_off[e], u_nr[e]
-        ix = x_idx[t]
-        for b in range(x_n[t]):
-            xb[b] = rall[ix[b] + o]
+        _rail_state(rall, x_idx[t], x_n[t], o, xb)
         He = Hx[t]
         for a in range(nr):
             # over the padded width (zero columns; stale xb entries there meet zeros)
             acc = 0.0
             for b in range(xb.shape[0]):
                 acc += He[a, b] * xb[b]
-            Pc[o + a] = Ph[o + a] + acc
+            v = Ph[o + a] + acc
+            dP = max(dP, abs(v - Pc[o + a]))
+            Pmax = max(Pmax, abs(v))
+            Pc[o + a] = v
+    return dP, Pmax
+
+
+@_njit
+def _rail_state(rall, ix, nx, o, xb):
+    """xb[:nx] = a unit's rail state: the entries of [r, r', r''] (rall) that a column of its
+    H or S multiplies (ix: their place in rall less the unit's first input o)."""
+    for b in range(nx):
+        xb[b] = rall[ix[b] + o]
 
 
 @_njit
@@ -295,9 +293,7 @@ def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
     unit's rail state x (see :func:`_rail_forces`)."""
     for e in range(u_tab.shape[0]):
         t, n, o, orr = u_tab[e], u_n[e], u_off[e], r_off[e]
-        ix = x_idx[t]
-        for b in range(x_n[t]):
-            xb[b] = rall[ix[b] + orr]
+        _rail_state(rall, x_idx[t], x_n[t], orr, xb)
         Se = Sx[t]
         for a in range(n):
             acc = 0.0
@@ -646,17 +642,6 @@ def _input_classes(system, t_coef, act, nact):
     return in_class, k_coef
 
 
-@_njit
-def _same_columns(X, rep):
-    """same[i]: column i of X equals column rep[i] at every row (row by row: no copies)."""
-    same = np.ones(X.shape[1], dtype=np.bool_)
-    for t in range(X.shape[0]):
-        for i in range(X.shape[1]):
-            if X[t, i] != X[t, rep[i]]:
-                same[i] = False
-    return same
-
-
 def _points(system, in_class):
     """Group the rail inputs into points (same track, same x at every step: the inputs of one
     axle) and, within a point, into rows (same class, hence the same rail-level shape).
@@ -664,20 +649,10 @@ def _points(system, in_class):
     A point has at most four rows (the kernel evaluates a point's rows together, four at a
     time); one with more classes is split into several points at the same x. Row k of point
     p is row 4 p + k."""
-    X = system.x
-    groups = {}  # (track, vx, x at the first and last step) -> inputs
-    for i in range(system.n_inputs):
-        key = (int(system.input_track[i]), float(system.input_vx[i]), float(X[0, i]),
-               float(X[-1, i]))
-        groups.setdefault(key, []).append(i)
-    rep = np.zeros(system.n_inputs, dtype=np.int64)
-    for g in groups.values():
-        rep[g] = g[0]
-    same = _same_columns(np.ascontiguousarray(X), rep)  # the same x at every step
-    members = []
-    for g in groups.values():
-        members += [[i for i in g if same[i]]] + [[i] for i in g if not same[i]]
-    members.sort(key=lambda g: g[0])
+    groups = {}  # path -> its inputs (system.input_path: same track, same x at every step)
+    for i, path in enumerate(system.input_path.tolist()):
+        groups.setdefault(path, []).append(i)
+    members = sorted(groups.values(), key=lambda g: g[0])
     p_col, p_track, p_nrow, row_class = [], [], [], []
     in_row = np.zeros(system.n_inputs, dtype=np.int64)
     for g in members:

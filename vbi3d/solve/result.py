@@ -296,10 +296,7 @@ def build_result(system, raw, scenario=None) -> Result:
         # wheel - rail lateral displacement at lateral contact springs (wheelset DOFs)
         springs = np.zeros(system.n_inputs, dtype=bool)
         for unit in system.units:
-            for c in unit.model.contacts:
-                name = getattr(c, "rail", "")
-                if name in unit.model.rail_names:
-                    springs[unit.inputs[unit.model.rail_names.index(name)]] = True
+            springs[unit.inputs[unit.model.contact_inputs]] = True
         contact["lateral_gap"] = raw.gap[:n][:, ~vert & springs]
         units["contact/lateral"] = "N"
         units["contact/lateral_gap"] = "m"

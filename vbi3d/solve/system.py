@@ -165,6 +165,7 @@ class CoupledSystem:
     input_weight: np.ndarray  # (w,) y_w for vertical inputs, -h for lateral [m]
     input_sign: np.ndarray  # (w,) s_i
     input_vx: np.ndarray  # (w,) dx/dt [m/s]
+    input_path: np.ndarray  # (w,) the input's path (same track, same x at every step: an axle)
     input_names: list
     units: list
     n_dofs: int
@@ -211,29 +212,26 @@ def default_time_step(bridge, units, analysis: Analysis, tracks=(), runs=()) -> 
     shortest irregularity wavelength under each train.
     """
     n = analysis.steps_per_period
-    # frequency [Hz] and steps per period asked of each source; wheel-contact modes and the
-    # excitation of the irregularity are resolved with half as many steps as the structure
-    need = {"the highest bridge mode": (float(np.max(bridge.frequencies)), n)}
+    f_contact = f_suspension = f_excitation = 0.0  # [Hz]
     if analysis.interaction == "vbi":
         for unit in units:
             if not unit.model.n_dofs:
                 continue
             fv = unit.model.natural_frequencies()
             if unit.model.contacts:  # wheelsets on their contact springs: hundreds of Hz
-                need["the wheelsets on their contact springs"] = (
-                    max(float(fv.max()), need.get("the wheelsets on their contact springs",
-                                                  (0.0, 0))[0]), max(n // 2, 2))
+                f_contact = max(f_contact, float(fv.max()))
                 fv = fv[fv < 0.25 * fv.max()]
-            if len(fv) and fv.max() > need.get("the vehicles' suspension", (0.0, 0))[0]:
-                need["the vehicles' suspension"] = (float(fv.max()), n)
-        names = [t.name for t in tracks]
+            f_suspension = max([f_suspension, *fv])
+        lam = {t.name: t.shortest_wavelength for t in tracks}
         for run in runs:
-            lam = tracks[names.index(run.track)].shortest_wavelength if run.track in names \
-                else np.inf
-            if np.isfinite(lam) and lam > 0:
-                key = "the shortest irregularity wavelength at speed"
-                f_old = need.get(key, (0.0, 0))[0]
-                need[key] = (max(f_old, run.speed / lam), max(n // 2, 2))
+            if 0.0 < lam.get(run.track, np.inf) < np.inf:
+                f_excitation = max(f_excitation, run.speed / lam[run.track])
+    # frequency [Hz] and steps per period asked of each source; wheel-contact modes and the
+    # excitation of the irregularity are resolved with half as many steps as the structure
+    need = {"the highest bridge mode": (float(np.max(bridge.frequencies)), n),
+            "the vehicles' suspension": (f_suspension, n),
+            "the wheelsets on their contact springs": (f_contact, max(n // 2, 2)),
+            "the shortest irregularity wavelength at speed": (f_excitation, max(n // 2, 2))}
     what = max(need, key=lambda k: need[k][0] * need[k][1])
     f_res, steps = need[what]
     dt = min(1.0 / (steps * f_res), 0.01)
@@ -316,7 +314,11 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
     x = np.empty((n_steps, len(inputs)))
     for i, inp in enumerate(inputs):
         x[:, i] = inp["x_at_zero"] + inp["vx"] * time
-    irr = _irregularity_under_wheels(tracks, runs, inputs, x, dt)
+    # the inputs of an axle share their path, x = x0 + vx t on one track: numbered once here
+    paths = {}
+    path = np.array([paths.setdefault((i["track"], i["x_at_zero"], i["vx"]), len(paths))
+                     for i in inputs], dtype=int)
+    irr = _irregularity_under_wheels(tracks, runs, inputs, path, x, dt)
 
     system = CoupledSystem(
         bridge=bridge,
@@ -332,6 +334,7 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
         input_weight=np.array([i["weight"] for i in inputs], dtype=float),
         input_sign=np.array([i["sign"] for i in inputs], dtype=float),
         input_vx=np.array([i["vx"] for i in inputs], dtype=float),
+        input_path=path,
         input_names=[i["name"] for i in inputs],
         units=units,
         n_dofs=n_dofs,
@@ -377,7 +380,7 @@ def _half_gauge(model, axle: int) -> float:
     return 0.7175  # half the 1435 mm standard gauge
 
 
-def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
+def _irregularity_under_wheels(tracks, runs, inputs, path, x, dt):
     """Irregularity (r, dr/dt, d2r/dt2) under every rail input at every step, in the vehicle
     frame: the wheel's rail for vertical inputs (2D: the mean of the two rails), the lateral
     rail position times the train direction for lateral ones, plus hunting."""
@@ -389,17 +392,13 @@ def _irregularity_under_wheels(tracks, runs, inputs, x, dt):
         sel = [i for i, inp in enumerate(inputs) if inp["track"] == k]
         if irr is None or irr.is_zero or not sel:
             continue
-        # the inputs of an axle share their path: evaluate each distinct path once
-        paths, rep = {}, []  # (x at t = 0, dx/dt) -> column; one input per path
-        for i in sel:
-            key = (inputs[i]["x_at_zero"], inputs[i]["vx"])
-            if key not in paths:
-                paths[key] = len(rep)
-                rep.append(i)
-        values, slopes = irr.rails(x[:, rep])  # (4, n, paths): rails z_L, z_R, y_L, y_R
+        # evaluated once per path (the inputs of an axle share theirs): values and slopes are
+        # (4, n, paths), the rails z_L, z_R, y_L, y_R
+        kinds, first = np.unique(path[sel], return_index=True)
+        values, slopes = irr.rails(x[:, np.asarray(sel)[first]])
         for i in sel:
             inp = inputs[i]
-            col = paths[(inp["x_at_zero"], inp["vx"])]
+            col = np.searchsorted(kinds, path[i])
             if inp["vertical"]:
                 rows = (0, 1) if inp["side"] == 0 else ((0,) if inp["side"] > 0 else (1,))
                 weight = 1.0 / len(rows)
