@@ -205,8 +205,9 @@ def test_kernel_packs_rail_rates_only_where_units_feel_them():
 
 
 def test_points_hold_at_most_four_rows():
-    """Inputs at the same x share a point, one row per input class; a point with more than
-    four classes is split into points at the same x (the kernel evaluates four rows at once)."""
+    """Inputs at the same x share a point, one row per input class and one per class and
+    order of x-derivative its inputs need; a point with more than four rows is split into
+    points at the same x (the kernel evaluates four rows at once)."""
     from types import SimpleNamespace
 
     n, w = 5, 7
@@ -221,5 +222,18 @@ def test_points_hold_at_most_four_rows():
     # inputs of one class at one x share a row; every row holds its input's class
     assert rows[1] == rows[5] and len(set(rows[:5])) == 5
     for i in range(w):
-        assert pts["row_class"][rows[i] // 4, rows[i] % 4] == in_class[i]
+        assert pts["kinds"][pts["row_kind"][rows[i] // 4, rows[i] % 4]] == (in_class[i], 0)
         assert np.array_equal(x[:, pts["p_col"][rows[i] // 4]], x[:, i])
+    # no rates asked for: every derivative row is the zero entry 4 nP
+    assert set(pts["in_drow"]) == set(pts["in_ddrow"]) == {4 * len(pts["p_col"])}
+
+    # input 1 needs its velocity (class 1), input 6 its acceleration (class 0, elsewhere)
+    pts = kernel._points(system, in_class, np.array([0, 1, 0, 0, 0, 0, 2]))
+    zero = 4 * len(pts["p_col"])
+    assert list(pts["p_nrow"]) == [4, 2, 3]  # 5 classes and the rate row of class 1
+    for i, order in ((1, 1), (5, 1), (6, 1), (6, 2)):  # (input 5 shares input 1's class)
+        row = (pts["in_row"], pts["in_drow"], pts["in_ddrow"])[order][i]
+        assert row != zero
+        assert pts["kinds"][pts["row_kind"][row // 4, row % 4]] == (in_class[i], order)
+        assert np.array_equal(x[:, pts["p_col"][row // 4]], x[:, i])
+    assert pts["in_drow"][0] == zero and pts["in_ddrow"][1] == zero

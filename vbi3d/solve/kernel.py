@@ -11,7 +11,10 @@ What keeps a step cheap:
 * the rail inputs of one axle (left/right, vertical/lateral) share their position, so the
   segment is found once per *axle* ("point"), by walking from the previous step's segment, and
   inputs with the same rail-level shape (the two lateral inputs of an axle) share one shape
-  *row*: rail motion and modal forces are evaluated per row, not per input;
+  *row*: rail motion and modal forces are evaluated per row, not per input; the x-derivatives
+  of a shape are rows of their own, made only for the inputs whose rail rates are used (on
+  perf_ref's axles: two vertical rows, one lateral and its derivative fill the four rows a
+  point evaluates at once);
 * vehicles enter only through their condensed step matrices (eqs. 1-2 of ``system.py``), so an
   iteration of the wheel-rail loop is a few small matrix-vector products per unit: one per
   unit, H_x over its *rail state* (the entries of r, r', r'' its H or S multiply);
@@ -83,14 +86,16 @@ def _locate(t_x0, t_len, k, nseg, x, s):
 
 @_njit
 def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
-            row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives):
+            row_kind, k_coef, p_n, p_idx, psi):
     """Sparse rail-level shapes at the points' positions: point p sees the p_n[p] modes
-    p_idx[p, :]; its row k (one input class, k < p_nrow[p] <= 4) has the values psi[p, :, k]
-    (and derivatives: the first with derivatives >= 1, the second with 2).  Rows
+    p_idx[p, :]; its row k (k < p_nrow[p] <= 4) has the values psi[p, :, k].  Rows
     k >= p_nrow[p] stay zero.
 
-    ``k_coef[c, s, a]`` holds the cubic of the a-th active mode of segment s for input class c
-    (track, direction, lateral position and sign: the rail-level shape s_i psi_i)."""
+    Row k is of kind row_kind[p, k]: an input class (track, direction, lateral position and
+    sign: the rail-level shape s_i psi_i) and an order of x-derivative (0, 1, 2).
+    ``k_coef[kind, s, a]`` holds the a-th active mode's cubic in the local coordinate of
+    segment s, derivatives included (their coefficients already divided by the segment length
+    to that order): every row is one cubic."""
     for p in range(p_col.shape[0]):
         k = p_track[p]
         s, xi = _locate(t_x0, t_len, k, t_nseg[k], x_row[p_col[p]], p_seg[p])
@@ -100,19 +105,14 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
             continue
         na = t_nact[k, s]
         p_n[p] = na
-        inv_l = 1.0 / t_len[k, s]
         nrow = p_nrow[p]
         for a in range(na):
             p_idx[p, a] = t_act[k, s, a]
             for w in range(nrow):
-                c = row_class[p, w]
+                c = row_kind[p, w]
                 c0, c1 = k_coef[c, s, a, 0], k_coef[c, s, a, 1]
                 c2, c3 = k_coef[c, s, a, 2], k_coef[c, s, a, 3]
                 psi[p, a, w] = c0 + xi * (c1 + xi * (c2 + xi * c3))
-                if derivatives >= 1:
-                    dpsi[p, a, w] = (c1 + xi * (2.0 * c2 + 3.0 * xi * c3)) * inv_l
-                if derivatives >= 2:
-                    ddpsi[p, a, w] = (2.0 * c2 + 6.0 * xi * c3) * (inv_l * inv_l)
 
 
 @_njit
@@ -141,44 +141,15 @@ def _row_dots(p_n, p_idx, A, vec, out):
 
 
 @_njit
-def _row_dots_d(p_n, p_idx, psi, dpsi, ddpsi, vec, s0, s1, s2, derivatives):
-    """:func:`_row_dots` of psi (and with derivatives >= 1 of dpsi, with 2 of ddpsi) with vec,
-    in one sweep: the active modes' values are loaded once for all of them."""
-    if derivatives == 0:
-        _row_dots(p_n, p_idx, psi, vec, s0)
-        return
-    for p in range(p_n.shape[0]):
-        a0, a1, a2, a3 = 0.0, 0.0, 0.0, 0.0
-        b0, b1, b2, b3 = 0.0, 0.0, 0.0, 0.0
-        g0, g1, g2, g3 = 0.0, 0.0, 0.0, 0.0
-        for a in range(p_n[p]):
-            v = vec[p_idx[p, a]]
-            a0 += psi[p, a, 0] * v
-            a1 += psi[p, a, 1] * v
-            a2 += psi[p, a, 2] * v
-            a3 += psi[p, a, 3] * v
-            b0 += dpsi[p, a, 0] * v
-            b1 += dpsi[p, a, 1] * v
-            b2 += dpsi[p, a, 2] * v
-            b3 += dpsi[p, a, 3] * v
-            if derivatives >= 2:
-                g0 += ddpsi[p, a, 0] * v
-                g1 += ddpsi[p, a, 1] * v
-                g2 += ddpsi[p, a, 2] * v
-                g3 += ddpsi[p, a, 3] * v
-        s0[4 * p], s0[4 * p + 1], s0[4 * p + 2], s0[4 * p + 3] = a0, a1, a2, a3
-        s1[4 * p], s1[4 * p + 1], s1[4 * p + 2], s1[4 * p + 3] = b0, b1, b2, b3
-        if derivatives >= 2:
-            s2[4 * p], s2[4 * p + 1], s2[4 * p + 2], s2[4 * p + 3] = g0, g1, g2, g3
-
-
-@_njit
-def _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0, s0, s1, s2,
+def _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0, s0,
           rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc):
     """One evaluation of the coupling for modal coordinates q1, for the units au[:n_au]:
 
     * the rail displacement (and with derivatives >= 1 velocity, with 2 acceleration) under
-      their inputs (eq. 3 of system.py and its time derivatives, convective terms included);
+      their inputs (eq. 3 of system.py and its time derivatives, convective terms included),
+      from the rows of their points: input i's shape is row in_row[i], its first and second
+      x-derivatives rows in_drow[i] and in_ddrow[i] (the always-zero entry s0[4 nP] for an
+      input whose rates nothing reads);
     * their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), by :func:`_rail_forces`.
 
     r (rall[:w]) and Pc are overwritten in place; returned are the largest changes of the
@@ -186,22 +157,24 @@ def _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0,
     convergence test.  The other units' inputs are off the bridge: their rail motion is
     r0, rd0, ra0 whatever q1 is, their forces are set once per step."""
     w = r0.shape[0]
-    _row_dots_d(p_n, p_idx, psi, dpsi, ddpsi, q1, s0, s1, s2, derivatives)
+    _row_dots(p_n, p_idx, psi, q1, s0)
     dr, rmax = 0.0, 0.0
     for k in range(n_au):
         e = au[k]
         o = r_off[e]
         for i in range(o, o + u_nr[e]):
-            wr = in_row[i]
-            v = s0[wr] + r0[i]
+            sv = s0[in_row[i]]
+            v = sv + r0[i]
             dr = max(dr, abs(v - rall[i]))
             rmax = max(rmax, abs(v))
             rall[i] = v
             if derivatives >= 1:
-                rall[w + i] = c1 * s0[wr] + in_vx[i] * s1[wr] + rd0[i]
-            if derivatives >= 2:
                 vx = in_vx[i]
-                rall[2 * w + i] = c0 * s0[wr] + 2.0 * c1 * vx * s1[wr] + vx * vx * s2[wr] + ra0[i]
+                sd = s0[in_drow[i]]
+                rall[w + i] = c1 * sv + vx * sd + rd0[i]
+                if derivatives >= 2:
+                    rall[2 * w + i] = (c0 * sv + 2.0 * c1 * vx * sd + vx * vx * s0[in_ddrow[i]]
+                                       + ra0[i])
     dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
     return dP, Pmax, dr, rmax
 
@@ -320,7 +293,7 @@ def error_estimate(change, theta):
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             kb, two_zw,
             t_x0, t_len, t_nseg, t_act, t_nact, k_coef,
-            p_col, p_track, p_nrow, row_class, in_row,
+            p_col, p_track, p_nrow, row_kind, in_row, in_drow, in_ddrow,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off,
             Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
@@ -342,11 +315,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     p_idx = np.zeros((nP, amax), dtype=np.int64)
     p_n = np.zeros(nP, dtype=np.int64)
     psi = np.zeros((nP, amax, 4))
-    dpsi = np.zeros((nP, amax, 4))
-    ddpsi = np.zeros((nP, amax, 4))
-    s0 = np.zeros(nW)
-    s1 = np.zeros(nW)
-    s2 = np.zeros(nW)
+    # row values; entry nW stays zero (the derivative rows of inputs whose rates nothing reads)
+    s0 = np.zeros(nW + 1)
+    s1 = np.zeros(nW + 1)
     Prow = np.zeros(nW)
     au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
     bm = np.empty(m)
@@ -385,7 +356,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
 
     for step in range(start, stop):
         _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
-                row_class, k_coef, p_n, p_idx, psi, dpsi, ddpsi, derivatives)
+                row_kind, k_coef, p_n, p_idx, psi)
         for j in range(m):
             q, qd, qa = Q[step - 1, j], QD[step - 1, j], QA[step - 1, j]
             bm[j] = c0 * q + c2 * qd + c3 * qa
@@ -401,10 +372,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                 rd0[i] = -s1[in_row[i]] + RD_irr[step, i]
         if derivatives >= 2:
             _row_dots(p_n, p_idx, psi, bm, s0)
-            _row_dots(p_n, p_idx, dpsi, bc, s2)
             for i in range(w):
-                wr = in_row[i]
-                ra0[i] = -s0[wr] - 2.0 * in_vx[i] * s2[wr] + RA_irr[step, i]
+                ra0[i] = -s0[in_row[i]] - 2.0 * in_vx[i] * s1[in_drow[i]] + RA_irr[step, i]
         for k in range(d):
             uu, vv, aa = U[step - 1, k], UD[(step - 1) & 1, k], UA[step - 1, k]
             vm[k] = c0 * uu + c2 * vv + c3 * aa
@@ -449,18 +418,17 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             Psi[:, :] = 0.0
             R1[:, :] = 0.0
             R2[:, :] = 0.0
-            for p in range(nP):
-                for k in range(p_nrow[p]):
-                    for i in range(w):  # (direct coupling: small problems, clarity first)
-                        if in_row[i] != 4 * p + k:
-                            continue
-                        vx = in_vx[i]
-                        for a in range(p_n[p]):
-                            j = p_idx[p, a]
-                            ps, dp, ddp = psi[p, a, k], dpsi[p, a, k], ddpsi[p, a, k]
-                            Psi[i, j] = ps
-                            R1[i, j] = c1 * ps + vx * dp
-                            R2[i, j] = c0 * ps + 2.0 * c1 * vx * dp + vx * vx * ddp
+            for i in range(w):  # (direct coupling: every input has its derivative rows)
+                p, k = in_row[i] >> 2, in_row[i] & 3
+                pd, kd = in_drow[i] >> 2, in_drow[i] & 3
+                pdd, kdd = in_ddrow[i] >> 2, in_ddrow[i] & 3
+                vx = in_vx[i]
+                for a in range(p_n[p]):
+                    j = p_idx[p, a]  # (points at one x share their segment's active modes)
+                    ps, dp, ddp = psi[p, a, k], psi[pd, a, kd], psi[pdd, a, kdd]
+                    Psi[i, j] = ps
+                    R1[i, j] = c1 * ps + vx * dp
+                    R2[i, j] = c0 * ps + 2.0 * c1 * vx * dp + vx * vx * ddp
             G[:, :] = 0.0
             for i in range(w):
                 p0[i] = Ph[i]
@@ -489,8 +457,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         fresh = False  # r, rd, ra and Pc belong to the accepted q1
         while not converged:
             iters += 1
-            dP, Pmax, dr, rmax = _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1,
-                                       r0, rd0, ra0, s0, s1, s2, rall, derivatives, au, n_au,
+            dP, Pmax, dr, rmax = _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1,
+                                       c0, c1, r0, rd0, ra0, s0, rall, derivatives, au, n_au,
                                        u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
@@ -535,8 +503,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # rail motion and forces of the accepted q1 (the rail rates only where a unit
             # feels them: otherwise rd, ra enter nothing below); the iteration leaves them
             # computed when it stops on the convergence test, as q1 is not moved after it
-            _pass(p_n, p_idx, psi, dpsi, ddpsi, in_row, in_vx, q1, c0, c1, r0, rd0, ra0, s0, s1,
-                  s2, rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
+            _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0,
+                  s0, rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
         _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
@@ -626,51 +594,109 @@ def _input_classes(system, t_coef, act, nact):
     """Rail-level cubic coefficients of the active modes, one table per input class.
 
     A class is (track, vertical or lateral, weight y_w or -h, sign s_i); the coefficients of
-    s_i (phi_z|y + weight phi_rx) are combined here once, not in every step."""
+    s_i (phi_z|y + weight phi_rx) are combined here once, not in every step.  Returns the class
+    of each input, the tables (class, segment, active mode, 4) and each class's track."""
     keys = list(zip(system.input_track.tolist(), system.input_vertical.tolist(),
                     system.input_weight.tolist(), system.input_sign.tolist(), strict=True))
     classes = sorted(set(keys))
     in_class = np.array([classes.index(k) for k in keys], dtype=np.int64)
     T, _, S, m, _ = t_coef.shape
     amax = act.shape[2]
-    k_coef = np.zeros((max(len(classes), 1), S, amax, 4))
+    coef = np.zeros((max(len(classes), 1), S, amax, 4))
     for c, (k, vertical, weight, sign) in enumerate(classes):
         base = t_coef[k, 0 if vertical else 1] + weight * t_coef[k, 2]  # (S, m, 4)
         for s in range(S):
             na = nact[k, s]
-            k_coef[c, s, :na] = sign * base[s, act[k, s, :na]]
-    return in_class, k_coef
+            coef[c, s, :na] = sign * base[s, act[k, s, :na]]
+    return in_class, coef, np.array([k for k, *_ in classes], dtype=np.int64)
 
 
-def _points(system, in_class):
+def _kind_coef(kinds, coef, class_track, t_len):
+    """The cubics of the row kinds (class, order of x-derivative): the derivative of
+    a0 + a1 xi + a2 xi^2 + a3 xi^3 (xi = (x - x0) / L) is (a1 + 2 a2 xi + 3 a3 xi^2) / L, the
+    second (2 a2 + 6 a3 xi) / L^2, so that the kernel evaluates every row as one cubic."""
+    out = np.zeros((max(len(kinds), 1),) + coef.shape[1:])
+    for n, (c, order) in enumerate(kinds):
+        a = coef[c]
+        inv_l = 1.0 / t_len[class_track[c]][:, None]  # (S, 1)
+        if order == 0:
+            out[n] = a
+        elif order == 1:
+            for j in range(3):
+                out[n, :, :, j] = (j + 1) * a[:, :, j + 1] * inv_l
+        else:
+            out[n, :, :, 0] = 2.0 * a[:, :, 2] * inv_l**2
+            out[n, :, :, 1] = 6.0 * a[:, :, 3] * inv_l**2
+    return out
+
+
+def _input_orders(system) -> np.ndarray:
+    """How far each rail input's motion is differentiated: 2 where its vehicle has mass on the
+    input (it feels r''), 1 where it has damping on it (creep dampers, contact damping: r'),
+    else 0; 2 everywhere for the direct coupling, which forms R1 and R2 for every input.
+
+    Read from the models' M and C, so it holds for every contact set: opening a contact only
+    takes couplings out (S and H, eq. 1-2 of system.py, use the columns of C_fr, C_rr, M_fr,
+    M_rr only)."""
+    w = system.n_inputs
+    if system.analysis.coupling == "direct":
+        return np.full(w, 2, dtype=np.int64)
+    orders = np.zeros(w, dtype=np.int64)
+    if system.analysis.interaction != "vbi":
+        return orders
+    for unit in system.units:
+        n = unit.model.n_dofs
+        for order, A in ((1, unit.model.C), (2, unit.model.M)):
+            used = np.asarray(abs(A[:, n:]).sum(axis=0)).ravel() > 0.0
+            idx = unit.inputs[used]
+            orders[idx] = np.maximum(orders[idx], order)
+    return orders
+
+
+def _points(system, in_class, orders=None):
     """Group the rail inputs into points (same track, same x at every step: the inputs of one
-    axle) and, within a point, into rows (same class, hence the same rail-level shape).
+    axle) and, within a point, into rows: one per class of its inputs (same class, same
+    rail-level shape), and one per class and order of x-derivative its inputs' rates need
+    (``orders``, see :func:`_input_orders`).
 
     A point has at most four rows (the kernel evaluates a point's rows together, four at a
-    time); one with more classes is split into several points at the same x. Row k of point
-    p is row 4 p + k."""
+    time); one with more is split into several points at the same x. Row k of point p is row
+    4 p + k.  Returns the row kinds (class, order) in use, each row's kind, and each input's
+    rows of order 0, 1, 2 (in_row, in_drow, in_ddrow); a derivative row the input does not
+    have is 4 nP, an entry the kernel keeps at zero."""
+    w = system.n_inputs
+    orders = np.zeros(w, dtype=np.int64) if orders is None else orders
     groups = {}  # path -> its inputs (system.input_path: same track, same x at every step)
     for i, path in enumerate(system.input_path.tolist()):
         groups.setdefault(path, []).append(i)
     members = sorted(groups.values(), key=lambda g: g[0])
-    p_col, p_track, p_nrow, row_class = [], [], [], []
-    in_row = np.zeros(system.n_inputs, dtype=np.int64)
+    p_col, p_track, p_nrow, row_kind, kinds = [], [], [], [], []
+    rows_of = np.full((w, 3), -1, dtype=np.int64)
     for g in members:
         classes = list(dict.fromkeys(int(in_class[i]) for i in g))
-        for c0 in range(0, len(classes), 4):
-            part = classes[c0:c0 + 4]
+        need = {c: max(int(orders[i]) for i in g if in_class[i] == c) for c in classes}
+        rows = [(c, d) for d in range(3) for c in classes if need[c] >= d]
+        slot = {}
+        for r0 in range(0, len(rows), 4):
+            part = rows[r0:r0 + 4]
             p = len(p_col)
             p_col.append(g[0])
             p_track.append(system.input_track[g[0]])
             p_nrow.append(len(part))
-            row_class.append(part + [0] * (4 - len(part)))
-            for i in g:
-                c = int(in_class[i])
-                if c in part:
-                    in_row[i] = 4 * p + part.index(c)
+            for kind in part:
+                if kind not in kinds:
+                    kinds.append(kind)
+                slot[kind] = 4 * p + part.index(kind)
+            row_kind.append([kinds.index(kind) for kind in part] + [0] * (4 - len(part)))
+        for i in g:
+            for d in range(3):
+                rows_of[i, d] = slot.get((int(in_class[i]), d), -1)
+    rows_of[rows_of < 0] = 4 * len(p_col)
     as_int = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
     return dict(p_col=as_int(p_col), p_track=as_int(p_track), p_nrow=as_int(p_nrow),
-                row_class=np.array(row_class, dtype=np.int64).reshape(-1, 4), in_row=in_row)
+                row_kind=np.array(row_kind, dtype=np.int64).reshape(-1, 4), kinds=kinds,
+                in_row=rows_of[:, 0].copy(), in_drow=rows_of[:, 1].copy(),
+                in_ddrow=rows_of[:, 2].copy())
 
 
 class _Tables:
@@ -693,7 +719,7 @@ class _Tables:
 
     def _zero(self):
         nmax, rmax = self.nmax, self.rmax
-        return dict(flag=np.zeros(3, dtype=np.bool_), Gf=np.zeros(nmax), Uc=np.zeros(nmax),
+        return dict(Gf=np.zeros(nmax), Uc=np.zeros(nmax),
                     Kinv=np.zeros((nmax, nmax)), Gr=np.zeros(rmax),
                     Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)),
                     x_idx=np.zeros(0, dtype=np.int64), Hx=np.zeros((rmax, 0)),
@@ -727,9 +753,6 @@ class _Tables:
         for k in range(3):
             Sm[k, :n, :nr] = unit.S[k]
             Hm[k, :nr, :nr] = unit.H[k]
-        flag = np.zeros(3, dtype=np.bool_)
-        for k in range(2):  # does the unit feel rail velocity (k = 0) / acceleration (k = 1)?
-            flag[k] = bool(np.any(unit.H[k + 1] != 0) or np.any(unit.S[k + 1] != 0))
         Kinv = np.zeros((nmax, nmax))
         Kinv[:n, :n] = unit.Kinv
         used = (np.any(Hm != 0, axis=1) | np.any(Sm != 0, axis=1))[:, :nr]  # (3, nr)
@@ -737,7 +760,7 @@ class _Tables:
         x_idx = np.array([k * self.w + b for k, b in cols], dtype=np.int64)
         Hx = np.array([Hm[k, :, b] for k, b in cols]).T.reshape(rmax, len(cols))
         Sx = np.array([Sm[k, :, b] for k, b in cols]).T.reshape(nmax, len(cols))
-        e = dict(flag=flag, Gf=_pad(unit.g_f, nmax), Uc=_pad(unit.u_const, nmax), Kinv=Kinv,
+        e = dict(Gf=_pad(unit.g_f, nmax), Uc=_pad(unit.u_const, nmax), Kinv=Kinv,
                  Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm, x_idx=x_idx, Hx=Hx, Sx=Sx,
                  w=_csr([unit.Mff, unit.Cff], [0, nmax]),
                  ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
@@ -749,7 +772,6 @@ class _Tables:
         E = self.entries or [self._zero()]  # (no units: the kernel still wants the arrays)
         out = {name: np.stack([e[name] for e in E]) for name in
                ("Gf", "Uc", "Kinv", "Gr", "Hm")}
-        out["m_flag"] = np.stack([e["flag"] for e in E])
         # rail-state width padded to a multiple of 8 (zero columns): no scalar remainder
         xw = max(8, (max(len(e["x_idx"]) for e in E) + 7) // 8 * 8)
         out["x_n"] = np.array([len(e["x_idx"]) for e in E], dtype=np.int64)
@@ -855,21 +877,27 @@ def pack(system) -> dict:
         arrays[name + "i"], arrays[name + "v"] = idx, val
     (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], t_coef, arrays["t_act"],
      arrays["t_nact"]) = _track_arrays(system)
-    in_class, arrays["k_coef"] = _input_classes(system, t_coef, arrays["t_act"],
-                                                arrays["t_nact"])
-    arrays.update(_points(system, in_class))
+    in_class, coef, class_track = _input_classes(system, t_coef, arrays["t_act"],
+                                                 arrays["t_nact"])
+    orders = _input_orders(system)
+    arrays.update(_points(system, in_class, orders))
+    arrays["k_coef"] = _kind_coef(arrays["kinds"], coef, class_track, arrays["t_len"])
+    _check_orders(arrays, orders)
     feedback = any(np.any(np.asarray(H) != 0.0) for u in units for H in u.H)
     arrays["feedback"] = bool(feedback)
-    # rail velocities/accelerations (and the shape derivatives they need) only when used
-    arrays["derivatives"] = 2 if system.analysis.coupling == "direct" else _derivatives(arrays)
+    # rail velocities/accelerations (and the shape derivatives they need) only where used
+    arrays["derivatives"] = int(orders.max(initial=0))
     return arrays
 
 
-def _derivatives(arrays) -> int:
-    """2 if a unit in use feels the rail acceleration, else 1 if one feels its velocity, else
-    0: how far the kernel differentiates the rail motion."""
-    used = arrays["m_flag"][arrays["u_tab"]]
-    return 2 if used[:, 1].any() else int(bool(used[:, 0].any()))
+def _check_orders(arrays, orders):
+    """Every rail rate a unit's H or S multiplies has its derivative rows (_input_orders)."""
+    for e, t in enumerate(arrays["u_tab"]):
+        cols = arrays["x_idx"][t, :arrays["x_n"][t]]
+        w = arrays["tables"].w
+        if np.any(orders[arrays["r_off"][e] + cols % w] < cols // w):
+            raise RuntimeError("kernel.pack: a unit feels a rail rate its model has no damping "
+                               "or mass on")
 
 
 def run_compiled(system, history, progress=None, chunk: int = 500):
@@ -901,8 +929,8 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["feedback"], arr["derivatives"], kb, two_zw,
             arr["t_x0"], arr["t_len"], arr["t_nseg"], arr["t_act"], arr["t_nact"],
             arr["k_coef"],
-            arr["p_col"], arr["p_track"], arr["p_nrow"], arr["row_class"], arr["in_row"],
-            in_vx, system.x, r_irr, rd_irr, ra_irr,
+            arr["p_col"], arr["p_track"], arr["p_nrow"], arr["row_kind"], arr["in_row"],
+            arr["in_drow"], arr["in_ddrow"], in_vx, system.x, r_irr, rd_irr, ra_irr,
             arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
             arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
             arr["Kinv"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"], arr["x_n"],
@@ -939,7 +967,6 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
                 arr.update(tables.arrays())
             else:
                 arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
-            arr["derivatives"] = max(arr["derivatives"], _derivatives(arr))
             redo[at] = redo.get(at, 0) + 1
             if redo[at] > 10:
                 return "failed", (f"contact set did not settle at step {at} "
