@@ -22,8 +22,8 @@ What keeps a step cheap:
   depend on q, so their forces are computed once per step;
 * identical units (same model, same contact state) share one set of step matrices (a *table*
   entry), so 20 cars of one kind touch the memory of one; the matrices that are sparse by
-  construction (M_ff diagonal for rigid bodies at their CG, C_ff, B = c0 M_rf + c1 C_rf + K_rf)
-  are stored as padded CSR rows, so the unit history costs one dense product (K_hat^-1).
+  construction (M_rf, C_rf, B = c0 M_rf + c1 C_rf + K_rf) are stored as padded CSR rows; the
+  unit history is one dense product, [K_hat^-1 M_ff  K_hat^-1 C_ff] [vm, vc].
 
 The loop runs in chunks and returns to Python when a one-sided contact opens or closes (the unit
 is condensed again with its new contact set and the step redone), when a step fails to
@@ -228,29 +228,27 @@ def _rail_state(rall, ix, nx, o, xb):
 
 
 @_njit
-def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
-                    ph_nnz, ph_col, ph_val, vm, vc, z, wv, hu, Ph):
-    """The step's history terms of every unit: hu = K_hat^-1 (g + M vm + C vc) + u_const (M, C
-    as sparse rows, K_hat^-1 dense: one dense product) and Ph = g_r + M_rf vm + C_rf vc - B hu
-    (sparse rows over the unit's [vm, vc, hu], held in z)."""
-    nmax = Kinv.shape[1]
+def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col, ph_val, vm,
+                    vc, z, hu, Ph):
+    """The step's history terms of every unit: hu = K_hat^-1 (g + M vm + C vc) + u_const, as
+    one dense product [K_hat^-1 M  K_hat^-1 C] [vm, vc] + (K_hat^-1 g + u_const), and
+    Ph = g_r + M_rf vm + C_rf vc - B hu (sparse rows over the unit's [vm, vc, hu], held in z).
+
+    (M and C as sparse rows before the dense K_hat^-1 took more time than the zeros of the
+    products folded into one: short gathered sums are several times dearer per term.)"""
+    nmax = KMC.shape[1]
     for e in range(u_tab.shape[0]):
         t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
         for a in range(n):
             z[a] = vm[o + a]
             z[nmax + a] = vc[o + a]
-        for a in range(n):
-            acc = Gf[t, a]
-            for k in range(w_nnz[t, a]):
-                acc += w_val[t, a, k] * z[w_col[t, a, k]]
-            wv[a] = acc
-        Ke = Kinv[t]
+        Ke = KMC[t]
         for a in range(n):
             acc = Uc[t, a]
-            # over the padded width (a multiple of 16, zero columns): the vectorised loop
-            # covers it all, no scalar remainder (stale wv entries there meet zeros)
-            for b in range(nmax):
-                acc += Ke[a, b] * wv[b]
+            # over the padded width (multiples of 16, zero columns): the vectorised loop
+            # covers it all, no scalar remainder (z's padding is zero)
+            for b in range(2 * nmax):
+                acc += Ke[a, b] * z[b]
             hu[o + a] = acc
             z[2 * nmax + a] = acc
         for a in range(nr):
@@ -296,7 +294,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             p_col, p_track, p_nrow, row_kind, in_row, in_drow, in_ddrow,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off,
-            Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
+            Uc, KMC, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
             Sx, Hm,
             c_fi, c_fv, c_ri, c_rv, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
@@ -309,7 +307,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     nW = 4 * nP  # rows: four per point (rows a point does not have stay zero)
     nU = u_tab.shape[0]
     amax = t_act.shape[2]
-    nmax = Kinv.shape[1]
+    nmax = KMC.shape[1]
     d = U.shape[1]
     p_seg = np.full(nP, -1, dtype=np.int64)  # segment of each point at the previous step
     p_idx = np.zeros((nP, amax), dtype=np.int64)
@@ -343,8 +341,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     u1 = np.empty(d)
     ud1 = np.empty(d)
     ua1 = np.empty(d)
-    z = np.zeros(3 * nmax)  # one unit's [vm, vc, hu]: the columns of its CSR rows
-    wv = np.zeros(nmax)  # (zeros: the padding is read, see _unit_histories)
+    z = np.zeros(3 * nmax)  # one unit's [vm, vc, hu] (zeros: the padding is read)
     A = np.empty((m, m))
     G = np.empty((w, m))
     Psi = np.empty((w, m))
@@ -378,8 +375,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             uu, vv, aa = U[step - 1, k], UD[(step - 1) & 1, k], UA[step - 1, k]
             vm[k] = c0 * uu + c2 * vv + c3 * aa
             vc[k] = c1 * uu + c4 * vv + c5 * aa
-        _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Gf, Uc, w_nnz, w_col, w_val, Kinv, Gr,
-                        ph_nnz, ph_col, ph_val, vm, vc, z, wv, hu, Ph)
+        _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col, ph_val,
+                        vm, vc, z, hu, Ph)
         # units with no input on the bridge: their rail motion is the irregularity's whatever
         # q is, so their forces are fixed for the step: computed once here (the same products
         # as in the iteration), left out of it, and their share of the convergence test's
@@ -701,8 +698,8 @@ def _points(system, in_class, orders=None):
 
 class _Tables:
     """The step matrices of the distinct unit states (model and contact set), shared by all
-    units in that state.  Dense: K_hat^-1, S, H; sparse rows (padded CSR): [M_ff C_ff] over a
-    unit's [vm, vc] and [M_rf C_rf -B] over its [vm, vc, hu] (offsets 0, nmax, 2 nmax).
+    units in that state.  Dense: [K_hat^-1 M_ff  K_hat^-1 C_ff], S, H; sparse rows (padded
+    CSR): [M_rf C_rf -B] over a unit's [vm, vc, hu] (offsets 0, nmax, 2 nmax).
 
     For the iteration, H and S are also kept as H_x, S_x over the unit's *rail state* x: the
     entries of [r, r', r''] that a non-zero column of H_k or S_k multiplies (x_idx: k w + b for
@@ -719,11 +716,10 @@ class _Tables:
 
     def _zero(self):
         nmax, rmax = self.nmax, self.rmax
-        return dict(Gf=np.zeros(nmax), Uc=np.zeros(nmax),
-                    Kinv=np.zeros((nmax, nmax)), Gr=np.zeros(rmax),
+        return dict(Uc=np.zeros(nmax), KMC=np.zeros((nmax, 2 * nmax)), Gr=np.zeros(rmax),
                     Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)),
                     x_idx=np.zeros(0, dtype=np.int64), Hx=np.zeros((rmax, 0)),
-                    Sx=np.zeros((nmax, 0)), w=[], ph=[])
+                    Sx=np.zeros((nmax, 0)), ph=[])
 
     def add(self, unit) -> int:
         # within one system a unit's matrices follow from its model and contact set alone
@@ -753,25 +749,25 @@ class _Tables:
         for k in range(3):
             Sm[k, :n, :nr] = unit.S[k]
             Hm[k, :nr, :nr] = unit.H[k]
-        Kinv = np.zeros((nmax, nmax))
-        Kinv[:n, :n] = unit.Kinv
+        KMC = np.zeros((nmax, 2 * nmax))
+        KMC[:n, :n] = unit.Kinv @ unit.Mff
+        KMC[:n, nmax:nmax + n] = unit.Kinv @ unit.Cff
         used = (np.any(Hm != 0, axis=1) | np.any(Sm != 0, axis=1))[:, :nr]  # (3, nr)
         cols = [(int(k), int(b)) for k, b in zip(*np.nonzero(used), strict=True)]
         x_idx = np.array([k * self.w + b for k, b in cols], dtype=np.int64)
         Hx = np.array([Hm[k, :, b] for k, b in cols]).T.reshape(rmax, len(cols))
         Sx = np.array([Sm[k, :, b] for k, b in cols]).T.reshape(nmax, len(cols))
-        e = dict(Gf=_pad(unit.g_f, nmax), Uc=_pad(unit.u_const, nmax), Kinv=Kinv,
-                 Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm, x_idx=x_idx, Hx=Hx, Sx=Sx,
-                 w=_csr([unit.Mff, unit.Cff], [0, nmax]),
-                 ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
-        key = b"".join(v.tobytes() for name, v in e.items() if name not in ("w", "ph"))
-        key += b"".join(repr(x.shape).encode() + x.tobytes() for x in e["w"] + e["ph"])
+        Uc = _pad(unit.Kinv @ unit.g_f + unit.u_const, nmax)
+        e = dict(Uc=Uc, KMC=KMC, Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm, x_idx=x_idx, Hx=Hx,
+                 Sx=Sx, ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
+        key = b"".join(v.tobytes() for name, v in e.items() if name != "ph")
+        key += b"".join(repr(x.shape).encode() + x.tobytes() for x in e["ph"])
         return e, key
 
     def arrays(self) -> dict:
         E = self.entries or [self._zero()]  # (no units: the kernel still wants the arrays)
         out = {name: np.stack([e[name] for e in E]) for name in
-               ("Gf", "Uc", "Kinv", "Gr", "Hm")}
+               ("Uc", "KMC", "Gr", "Hm")}
         # rail-state width padded to a multiple of 8 (zero columns): no scalar remainder
         xw = max(8, (max(len(e["x_idx"]) for e in E) + 7) // 8 * 8)
         out["x_n"] = np.array([len(e["x_idx"]) for e in E], dtype=np.int64)
@@ -783,20 +779,19 @@ class _Tables:
             out["x_idx"][t, :nx] = e["x_idx"]
             out["Hx"][t, :, :nx] = e["Hx"]
             out["Sx"][t, :, :nx] = e["Sx"]
-        for name, rows in (("w", self.nmax), ("ph", self.rmax)):
-            width = max([e[name][1].shape[1] for e in E if len(e[name])] + [1])
-            nnz = np.zeros((len(E), rows), dtype=np.int64)
-            col = np.zeros((len(E), rows, width), dtype=np.int64)
-            val = np.zeros((len(E), rows, width))
-            for t, e in enumerate(E):
-                if not len(e[name]):  # the placeholder entry
-                    continue
-                e_nnz, e_col, e_val = e[name]
-                nr, nw = e_col.shape
-                nnz[t, :nr] = e_nnz
-                col[t, :nr, :nw] = e_col
-                val[t, :nr, :nw] = e_val
-            out[name + "_nnz"], out[name + "_col"], out[name + "_val"] = nnz, col, val
+        width = max([e["ph"][1].shape[1] for e in E if len(e["ph"])] + [1])
+        nnz = np.zeros((len(E), self.rmax), dtype=np.int64)
+        col = np.zeros((len(E), self.rmax, width), dtype=np.int64)
+        val = np.zeros((len(E), self.rmax, width))
+        for t, e in enumerate(E):
+            if not len(e["ph"]):  # the placeholder entry
+                continue
+            e_nnz, e_col, e_val = e["ph"]
+            nr, nw = e_col.shape
+            nnz[t, :nr] = e_nnz
+            col[t, :nr, :nw] = e_col
+            val[t, :nr, :nw] = e_val
+        out["ph_nnz"], out["ph_col"], out["ph_val"] = nnz, col, val
         return out
 
 
@@ -932,9 +927,8 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["p_col"], arr["p_track"], arr["p_nrow"], arr["row_kind"], arr["in_row"],
             arr["in_drow"], arr["in_ddrow"], in_vx, system.x, r_irr, rd_irr, ra_irr,
             arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
-            arr["Gf"], arr["Uc"], arr["w_nnz"], arr["w_col"], arr["w_val"],
-            arr["Kinv"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"], arr["x_n"],
-            arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"],
+            arr["Uc"], arr["KMC"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"],
+            arr["x_n"], arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"],
             arr["c_fi"], arr["c_fv"], arr["c_ri"], arr["c_rv"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
