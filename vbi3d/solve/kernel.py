@@ -85,17 +85,18 @@ def _locate(t_x0, t_len, k, nseg, x, s):
 
 
 @_njit
-def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
-            row_kind, k_coef, p_n, p_idx, psi):
+def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_group,
+            g_coef, p_n, p_idx, psi):
     """Sparse rail-level shapes at the points' positions: point p sees the p_n[p] modes
-    p_idx[p, :]; its row k (k < p_nrow[p] <= 4) has the values psi[p, :, k].  Rows
-    k >= p_nrow[p] stay zero.
+    p_idx[p, :]; its row k has the values psi[p, :, k].
 
-    Row k is of kind row_kind[p, k]: an input class (track, direction, lateral position and
-    sign: the rail-level shape s_i psi_i) and an order of x-derivative (0, 1, 2).
-    ``k_coef[kind, s, a]`` holds the a-th active mode's cubic in the local coordinate of
-    segment s, derivatives included (their coefficients already divided by the segment length
-    to that order): every row is one cubic."""
+    Each row is of a kind: an input class (track, direction, lateral position and sign: the
+    rail-level shape s_i psi_i) and an order of x-derivative (0, 1, 2).  Points with the same
+    four kinds of row form a group, and ``g_coef[group, s, a, j, k]`` holds coefficient j of
+    row k's cubic in the local coordinate of segment s for the a-th active mode (derivatives
+    included, their coefficients already divided by the segment length to that order; rows a
+    point does not have are zero): the four rows are evaluated together, from 16 coefficients
+    side by side in memory."""
     for p in range(p_col.shape[0]):
         k = p_track[p]
         s, xi = _locate(t_x0, t_len, k, t_nseg[k], x_row[p_col[p]], p_seg[p])
@@ -105,14 +106,13 @@ def _shapes(x_row, p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_
             continue
         na = t_nact[k, s]
         p_n[p] = na
-        nrow = p_nrow[p]
+        coef = g_coef[p_group[p], s]
+        out = psi[p]
         for a in range(na):
             p_idx[p, a] = t_act[k, s, a]
-            for w in range(nrow):
-                c = row_kind[p, w]
-                c0, c1 = k_coef[c, s, a, 0], k_coef[c, s, a, 1]
-                c2, c3 = k_coef[c, s, a, 2], k_coef[c, s, a, 3]
-                psi[p, a, w] = c0 + xi * (c1 + xi * (c2 + xi * c3))
+            cf = coef[a]
+            for w in range(4):
+                out[a, w] = cf[0, w] + xi * (cf[1, w] + xi * (cf[2, w] + xi * cf[3, w]))
 
 
 @_njit
@@ -290,8 +290,8 @@ def error_estimate(change, theta):
 @_njit
 def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             kb, two_zw,
-            t_x0, t_len, t_nseg, t_act, t_nact, k_coef,
-            p_col, p_track, p_nrow, row_kind, in_row, in_drow, in_ddrow,
+            t_x0, t_len, t_nseg, t_act, t_nact, g_coef,
+            p_col, p_track, p_group, in_row, in_drow, in_ddrow,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off,
             Uc, KMC, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
@@ -352,8 +352,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     changes = np.zeros(2)
 
     for step in range(start, stop):
-        _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_nrow,
-                row_kind, k_coef, p_n, p_idx, psi)
+        _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_group,
+                g_coef, p_n, p_idx, psi)
         for j in range(m):
             q, qd, qa = Q[step - 1, j], QD[step - 1, j], QA[step - 1, j]
             bm[j] = c0 * q + c2 * qd + c3 * qa
@@ -627,6 +627,21 @@ def _kind_coef(kinds, coef, class_track, t_len):
     return out
 
 
+def _group_coef(row_kind, p_nrow, k_coef):
+    """The points' groups (same kinds in their four rows) and each group's cubics, laid out
+    (group, segment, active mode, coefficient, row) for :func:`_shapes`."""
+    keys = [tuple(int(k) if j < n else -1 for j, k in enumerate(kinds))
+            for kinds, n in zip(row_kind.tolist(), p_nrow.tolist(), strict=True)]
+    groups = list(dict.fromkeys(keys))
+    g_coef = np.zeros((max(len(groups), 1),) + k_coef.shape[1:3] + (4, 4))
+    for g, key in enumerate(groups):
+        for row, kind in enumerate(key):
+            if kind >= 0:
+                g_coef[g, :, :, :, row] = k_coef[kind]
+    return dict(p_group=np.array([groups.index(k) for k in keys], dtype=np.int64),
+                g_coef=g_coef)
+
+
 def _input_orders(system) -> np.ndarray:
     """How far each rail input's motion is differentiated: 2 where its vehicle has mass on the
     input (it feels r''), 1 where it has damping on it (creep dampers, contact damping: r'),
@@ -876,7 +891,8 @@ def pack(system) -> dict:
                                                  arrays["t_nact"])
     orders = _input_orders(system)
     arrays.update(_points(system, in_class, orders))
-    arrays["k_coef"] = _kind_coef(arrays["kinds"], coef, class_track, arrays["t_len"])
+    arrays.update(_group_coef(arrays["row_kind"], arrays["p_nrow"],
+                              _kind_coef(arrays["kinds"], coef, class_track, arrays["t_len"])))
     _check_orders(arrays, orders)
     feedback = any(np.any(np.asarray(H) != 0.0) for u in units for H in u.H)
     arrays["feedback"] = bool(feedback)
@@ -923,8 +939,8 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             step, stop, np.array(nm.c), a.coupling == "direct", a.tolerance, a.max_iterations,
             arr["feedback"], arr["derivatives"], kb, two_zw,
             arr["t_x0"], arr["t_len"], arr["t_nseg"], arr["t_act"], arr["t_nact"],
-            arr["k_coef"],
-            arr["p_col"], arr["p_track"], arr["p_nrow"], arr["row_kind"], arr["in_row"],
+            arr["g_coef"],
+            arr["p_col"], arr["p_track"], arr["p_group"], arr["in_row"],
             arr["in_drow"], arr["in_ddrow"], in_vx, system.x, r_irr, rd_irr, ra_irr,
             arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
             arr["Uc"], arr["KMC"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"],
