@@ -28,6 +28,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 
 def _load(path: Path):
     spec = importlib.util.spec_from_file_location("vbi3d.solve._kernel_other", path)
@@ -63,19 +65,22 @@ def _record(mod, system):
     from vbi3d.solve import engine
 
     real, calls = mod._kernel, []
+    ud = real.py_func.__code__.co_varnames.index("UD")  # the vehicles' velocity ring
 
     def recording(*args):
-        ring = args[-8].copy()  # the vehicles' velocity ring (UD) as the chunk found it
+        ring = args[ud].copy()  # as the chunk found it
         out = real(*args)
         if out[0] != mod.FINISHED:
             raise SystemExit("chunk_min: a chunk ended on a contact change or a failure; "
                              "only runs without one can be replayed")
-        calls.append((args, ring))
+        calls.append((args, ring, ud))
         return out
 
     mod._kernel = recording
+    history = engine._start(system)
+    history.r = np.zeros_like(history.P)  # (kernels before session 4 also kept r)
     try:
-        mod.run_compiled(system, engine._start(system))
+        mod.run_compiled(system, history)
     finally:
         mod._kernel = real
     return real, calls
@@ -102,8 +107,8 @@ def main() -> None:
         best = dict.fromkeys(kernels, float("inf"))
         for _ in range(args.repeats):
             for name, (real, calls) in kernels.items():
-                chunk_args, ring = calls[i]
-                chunk_args[-8][:] = ring
+                chunk_args, ring, ud = calls[i]
+                chunk_args[ud][:] = ring
                 t0 = time.perf_counter()
                 real(*chunk_args)
                 best[name] = min(best[name], time.perf_counter() - t0)

@@ -52,7 +52,7 @@ def both(sc, units=None):
 
 
 def close(a, b):
-    for name, tol in (("q", 1e-6), ("u", 1e-6), ("P", 1e-6), ("r", 1e-6), ("qa", 1e-5),
+    for name, tol in (("q", 1e-6), ("u", 1e-6), ("P", 1e-6), ("gap", 1e-6), ("qa", 1e-5),
                       ("ua", 1e-5)):
         x, y = getattr(a, name), getattr(b, name)
         scale = max(np.abs(y).max(), 1e-30)

@@ -48,7 +48,6 @@ class RawHistory:
     u: np.ndarray  # (n, d) vehicle free DOFs [m, rad]
     ua: np.ndarray  # (n, d) their accelerations
     P: np.ndarray  # (n, w) force of each vehicle rail input on the rail [N], vehicle frame
-    r: np.ndarray  # (n, w) rail displacement under each input [m]
     iterations: np.ndarray  # (n,)
     lifted: np.ndarray  # (n, w) bool: the contact at this input is open
     gap: np.ndarray  # (n, w) wheel - rail relative displacement at contact inputs [m]
@@ -101,14 +100,13 @@ def _start(system: CoupledSystem) -> RawHistory:
     n, w, m, d = system.n_steps, system.n_inputs, system.bridge.n_modes, system.n_dofs
     h = RawHistory(
         q=np.zeros((n, m)), qd=np.zeros((n, m)), qa=np.zeros((n, m)),
-        u=np.zeros((n, d)), ua=np.zeros((n, d)), P=np.zeros((n, w)), r=np.zeros((n, w)),
+        u=np.zeros((n, d)), ua=np.zeros((n, d)), P=np.zeros((n, w)),
         iterations=np.zeros(n, dtype=np.int32), lifted=np.zeros((n, w), dtype=bool),
         gap=np.zeros((n, w)),
     )
     r_irr = system.irr[0]
     u = _initial_state(system)
     h.u[0] = u
-    h.r[0] = r_irr[0]
     for unit in system.units:
         full = np.concatenate([u[unit.dofs], r_irr[0, unit.inputs]])
         h.P[0, unit.inputs] = unit.model.rail_forces(full)
@@ -210,7 +208,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
         q, qd, qa, u, ud, ua = q1, qd1, qa1, u1, ud1, ua1
         h.q[step], h.qd[step], h.qa[step] = q, qd, qa
         h.u[step], h.ua[step] = u, ua
-        h.P[step], h.r[step] = P, r_tot
+        h.P[step] = P
         h.iterations[step] = iterations
         for unit in contact_units:
             model = unit.model

@@ -297,7 +297,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             Uc, KMC, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
             Sx, Hm,
             c_fi, c_fv, c_ri, c_rv, c_k, c_c, c_one, c_open, c_input,
-            Q, QD, QA, U, UD, UA, P, Rr, ITER, LIFT, GAP,
+            Q, QD, QA, U, UD, UA, P, ITER, LIFT, GAP,
             want_open):
     c0, c1, c2, c3, c4, c5 = c[0], c[1], c[2], c[3], c[4], c[5]
     dt = c2 / c0
@@ -548,7 +548,6 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             UA[step, k] = ua1[k]
         for i in range(w):
             P[step, i] = Pc[i]
-            Rr[step, i] = r[i]
         ITER[step] = iters
     return FINISHED, stop, 0.0
 
@@ -656,12 +655,17 @@ def _input_orders(system) -> np.ndarray:
     orders = np.zeros(w, dtype=np.int64)
     if system.analysis.interaction != "vbi":
         return orders
+    of_model = {}  # model -> order of each of its rail inputs (cars of one kind share one)
     for unit in system.units:
-        n = unit.model.n_dofs
-        for order, A in ((1, unit.model.C), (2, unit.model.M)):
-            used = np.asarray(abs(A[:, n:]).sum(axis=0)).ravel() > 0.0
-            idx = unit.inputs[used]
-            orders[idx] = np.maximum(orders[idx], order)
+        model = unit.model
+        if id(model) not in of_model:
+            n = model.n_dofs
+            o = np.zeros(model.n_rail, dtype=np.int64)
+            for order, A in ((1, model.C), (2, model.M)):
+                A = A.tocoo()
+                o[A.col[(A.col >= n) & (A.data != 0.0)] - n] = order
+            of_model[id(model)] = o
+        orders[unit.inputs] = of_model[id(model)]
     return orders
 
 
@@ -948,7 +952,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["c_fi"], arr["c_fv"], arr["c_ri"], arr["c_rv"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
-            history.r, history.iterations, history.lifted, history.gap, want_open,
+            history.iterations, history.lifted, history.gap, want_open,
         )
         history.steps_done = at
         if code == NOT_CONVERGED:
