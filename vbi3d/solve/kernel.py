@@ -572,17 +572,20 @@ def _track_arrays(system):
         nseg[k] = ns
         for qi, q in enumerate(("z", "y", "rx")):
             coef[k, qi, :ns] = np.transpose(line.coef[q], (1, 0, 2))
-        mag = np.abs(coef[k, :, :ns]).max(axis=(0, 3))  # (ns, m)
+        a = np.abs(coef[k, :, :ns])
+        # (elementwise maxima: numpy's reductions over axes of length 3 and 4 are slow)
+        mag = np.maximum.reduce([a[i, ..., j] for i in range(3) for j in range(4)])  # (ns, m)
         scale = mag.max(axis=0, initial=0.0)  # per mode
         active.append(mag > 1e-12 * np.maximum(scale, 1e-300))
     amax = max(1, max(int(a.sum(axis=1).max(initial=0)) for a in active))
     act = np.zeros((T, S, amax), dtype=np.int64)
     nact = np.zeros((T, S), dtype=np.int64)
     for k, a in enumerate(active):
-        for s in range(a.shape[0]):
-            idx = np.flatnonzero(a[s])
-            act[k, s, : len(idx)] = idx
-            nact[k, s] = len(idx)
+        # each segment's active modes in ascending order (a stable sort puts them first)
+        first = np.argsort(~a, axis=1, kind="stable")[:, :amax]
+        n_a = a.sum(axis=1)
+        act[k, : a.shape[0]] = np.where(np.arange(amax) < n_a[:, None], first, 0)
+        nact[k, : a.shape[0]] = n_a
     return x0, length, nseg, coef, act, nact
 
 
@@ -599,11 +602,11 @@ def _input_classes(system, t_coef, act, nact):
     T, _, S, m, _ = t_coef.shape
     amax = act.shape[2]
     coef = np.zeros((max(len(classes), 1), S, amax, 4))
+    seg = np.arange(S)[:, None]
     for c, (k, vertical, weight, sign) in enumerate(classes):
         base = t_coef[k, 0 if vertical else 1] + weight * t_coef[k, 2]  # (S, m, 4)
-        for s in range(S):
-            na = nact[k, s]
-            coef[c, s, :na] = sign * base[s, act[k, s, :na]]
+        used = (np.arange(amax) < nact[k][:, None])[:, :, None]  # (S, amax, 1)
+        coef[c] = np.where(used, sign * base[seg, act[k]], 0.0)
     return in_class, coef, np.array([k for k, *_ in classes], dtype=np.int64)
 
 
@@ -681,7 +684,9 @@ def _points(system, in_class, orders=None):
     rows of order 0, 1, 2 (in_row, in_drow, in_ddrow); a derivative row the input does not
     have is 4 nP, an entry the kernel keeps at zero."""
     w = system.n_inputs
-    orders = np.zeros(w, dtype=np.int64) if orders is None else orders
+    orders = [0] * w if orders is None else orders.tolist()
+    in_class = in_class.tolist()  # (Python scalars: the loops below are Python's)
+    track = system.input_track.tolist()
     groups = {}  # path -> its inputs (system.input_path: same track, same x at every step)
     for i, path in enumerate(system.input_path.tolist()):
         groups.setdefault(path, []).append(i)
@@ -689,15 +694,17 @@ def _points(system, in_class, orders=None):
     p_col, p_track, p_nrow, row_kind, kinds = [], [], [], [], []
     rows_of = np.full((w, 3), -1, dtype=np.int64)
     for g in members:
-        classes = list(dict.fromkeys(int(in_class[i]) for i in g))
-        need = {c: max(int(orders[i]) for i in g if in_class[i] == c) for c in classes}
+        classes = list(dict.fromkeys(in_class[i] for i in g))
+        need = dict.fromkeys(classes, 0)
+        for i in g:
+            need[in_class[i]] = max(need[in_class[i]], orders[i])
         rows = [(c, d) for d in range(3) for c in classes if need[c] >= d]
         slot = {}
         for r0 in range(0, len(rows), 4):
             part = rows[r0:r0 + 4]
             p = len(p_col)
             p_col.append(g[0])
-            p_track.append(system.input_track[g[0]])
+            p_track.append(track[g[0]])
             p_nrow.append(len(part))
             for kind in part:
                 if kind not in kinds:
@@ -705,8 +712,7 @@ def _points(system, in_class, orders=None):
                 slot[kind] = 4 * p + part.index(kind)
             row_kind.append([kinds.index(kind) for kind in part] + [0] * (4 - len(part)))
         for i in g:
-            for d in range(3):
-                rows_of[i, d] = slot.get((int(in_class[i]), d), -1)
+            rows_of[i] = [slot.get((in_class[i], d), -1) for d in range(3)]
     rows_of[rows_of < 0] = 4 * len(p_col)
     as_int = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
     return dict(p_col=as_int(p_col), p_track=as_int(p_track), p_nrow=as_int(p_nrow),
@@ -870,25 +876,31 @@ def pack(system) -> dict:
         c_c=np.array([c.c for _, _, c in contacts], dtype=float),
         c_one=np.array([c.one_sided for _, _, c in contacts], dtype=np.bool_),
         c_open=np.zeros(nC, dtype=np.int64),
-        c_input=np.zeros(nC, dtype=np.int64),
         c_index=[(e, j) for e, j, _ in contacts],
     )
     # a contact's relative displacement w . [free, rail] as two sparse rows with absolute
-    # indices, into the vehicles' DOFs and into the rail inputs (padded with weight 0)
-    rows = []
-    for cc, (e, j, c) in enumerate(contacts):
-        unit = units[e]
-        n = unit.model.n_dofs
-        cols = np.flatnonzero(c.w)
-        free, rail = cols[cols < n], cols[cols >= n]
-        rows.append((unit.dofs[free], c.w[free], unit.inputs[rail - n], c.w[rail]))
-        arrays["c_input"][cc] = unit.inputs[unit.model.contact_inputs[j]]
-    for name, k in (("c_f", 0), ("c_r", 2)):
-        width = max([len(row[k]) for row in rows] + [1])
-        idx, val = np.zeros((nC, width), dtype=np.int64), np.zeros((nC, width))
-        for cc, row in enumerate(rows):
-            idx[cc, :len(row[k])], val[cc, :len(row[k])] = row[k], row[k + 1]
-        arrays[name + "i"], arrays[name + "v"] = idx, val
+    # indices, into the vehicles' DOFs and into the rail inputs (padded with weight 0); the
+    # rows relative to the unit are made once per model (the cars of a train share one)
+    of_model = {}
+    parts = []
+    for e, u in enumerate(units):
+        if system.analysis.interaction != "vbi" or not u.model.contacts:
+            continue
+        if id(u.model) not in of_model:
+            of_model[id(u.model)] = _contact_rows(u.model)
+        fi, fv, ri, rv, ci = of_model[id(u.model)]
+        parts.append((fi + arrays["u_off"][e], fv, ri + arrays["r_off"][e], rv,
+                      ci + arrays["r_off"][e]))
+    starts = np.cumsum([0] + [len(pt[4]) for pt in parts])
+    for k, name in ((0, "c_fi"), (1, "c_fv"), (2, "c_ri"), (3, "c_rv")):
+        width = max([pt[k].shape[1] for pt in parts] + [1])
+        out = np.zeros((nC, width), dtype=np.int64 if k in (0, 2) else float)
+        for pt, c0 in zip(parts, starts, strict=False):
+            out[c0:c0 + len(pt[k]), :pt[k].shape[1]] = pt[k]
+        arrays[name] = out
+    arrays["c_input"] = np.zeros(nC, dtype=np.int64)
+    for pt, c0 in zip(parts, starts, strict=False):
+        arrays["c_input"][c0:c0 + len(pt[4])] = pt[4]
     (arrays["t_x0"], arrays["t_len"], arrays["t_nseg"], t_coef, arrays["t_act"],
      arrays["t_nact"]) = _track_arrays(system)
     in_class, coef, class_track = _input_classes(system, t_coef, arrays["t_act"],
@@ -903,6 +915,22 @@ def pack(system) -> dict:
     # rail velocities/accelerations (and the shape derivatives they need) only where used
     arrays["derivatives"] = int(orders.max(initial=0))
     return arrays
+
+
+def _contact_rows(model):
+    """A model's contacts as sparse rows of w over its free DOFs and over its rail inputs
+    (unit-relative indices, padded with weight 0), and each contact's rail input."""
+    n = model.n_dofs
+    W = np.array([c.w for c in model.contacts])  # (contacts, n + n_rail)
+    out = []
+    for block in (W[:, :n], W[:, n:]):
+        nz = block != 0.0
+        width = max(int(nz.sum(axis=1).max(initial=0)), 1)
+        idx = np.argsort(~nz, axis=1, kind="stable")[:, :width]  # the non-zeros first
+        val = np.where(np.take_along_axis(nz, idx, axis=1),
+                       np.take_along_axis(block, idx, axis=1), 0.0)
+        out += [np.where(val != 0.0, idx, 0), val]
+    return (*out, np.asarray(model.contact_inputs, dtype=np.int64))
 
 
 def _check_orders(arrays, orders):
