@@ -23,7 +23,11 @@ import time
 import numpy as np
 
 
-def scenario(n_cars: int, n_modes: int, lateral_contact: str = "creep") -> dict:
+def scenario(n_cars: int, n_modes: int, lateral_contact: str = "creep",
+             tolerance: float | None = None) -> dict:
+    analysis = {"dt_s": 1e-3, "free_vibration_s": 0.0, "approach_m": 0.0}
+    if tolerance is not None:
+        analysis["tolerance"] = tolerance
     return {
         "bridge": {
             "n_modes": n_modes,
@@ -41,7 +45,7 @@ def scenario(n_cars: int, n_modes: int, lateral_contact: str = "creep") -> dict:
         "train": [{"model": "ktx-power-car", "track": "T1", "speed_kmh": 300.0,
                    "parameters": {"lateral_contact": lateral_contact}}],
         "irregularity": {"kind": "fra-psd", "fra_class": 6, "seed": 1},
-        "analysis": {"dt_s": 1e-3, "free_vibration_s": 0.0, "approach_m": 0.0},
+        "analysis": analysis,
         "output": {"sections_m": [16.0, 176.0]},
     }
 
@@ -54,6 +58,8 @@ def main() -> None:
     ap.add_argument("--lateral-contact", choices=("creep", "spring"), default="creep",
                     help="the cars' lateral wheel-rail contact (default creep, the model "
                          "default; spring: the problem as benchmarked in session 1)")
+    ap.add_argument("--tolerance", type=float, default=None,
+                    help="the wheel-rail iteration's tolerance (default: the scenario default)")
     args = ap.parse_args()
 
     from vbi3d.scenario import Scenario
@@ -63,8 +69,8 @@ def main() -> None:
     from vbi3d.vehicle.train import Train
 
     t0 = time.perf_counter()
-    sc = Scenario.from_dict(scenario(args.cars, args.modes, args.lateral_contact),
-                            source="perf_ref")
+    sc = Scenario.from_dict(scenario(args.cars, args.modes, args.lateral_contact,
+                                     args.tolerance), source="perf_ref")
     run = sc.runs[0]
     car = run.train.units[0]
     train = Train(f"{args.cars} x {car.name}", (car,) * args.cars)
@@ -103,7 +109,7 @@ def main() -> None:
         "iterations_per_step": round(it, 3), "compile_s": round(compile_s, 3),
         "setup_s": round(setup_s, 3), "engine": "numpy" if args.numpy else "numba",
         "threads": os.environ.get("NUMBA_NUM_THREADS", "1"),
-        "lateral_contact": args.lateral_contact,
+        "lateral_contact": args.lateral_contact, "tolerance": sc.analysis.tolerance,
     }))
 
 
