@@ -237,3 +237,25 @@ def test_points_hold_at_most_four_rows():
         assert pts["kinds"][pts["row_kind"][row // 4, row % 4]] == (in_class[i], order)
         assert np.array_equal(x[:, pts["p_col"][row // 4]], x[:, i])
     assert pts["in_drow"][0] == zero and pts["in_ddrow"][1] == zero
+
+
+def test_lanes_give_the_per_unit_results(monkeypatch):
+    """A table entry with LANES_MIN or more units has its dense products done side by side, as
+    matrix products (kernel._lane_histories, _lane_update): the same numbers as one small
+    product per unit, to round-off (the sums run in another order), and the same iterations."""
+    sc = scenario("ktx-power-car")
+    units = sc.runs[0].train.units * kernel.LANES_MIN
+    runs = [dataclasses.replace(sc.runs[0], train=Train("t", units))]
+    out = []
+    for lanes_min in (kernel.LANES_MIN, 10**9):
+        monkeypatch.setattr(kernel, "LANES_MIN", lanes_min)
+        system = build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
+        groups = kernel.pack(system)["g_start"]
+        assert list(groups) == ([0, len(units)] if lanes_min < 10**9 else [0])
+        out.append(integrate(system, compiled=True))
+    a, b = out
+    for name in ("q", "u", "ua", "P", "gap"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max(), name
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    np.testing.assert_array_equal(a.lifted, b.lifted)

@@ -23,7 +23,9 @@ What keeps a step cheap:
 * identical units (same model, same contact state) share one set of step matrices (a *table*
   entry), so 20 cars of one kind touch the memory of one; the matrices that are sparse by
   construction (M_rf, C_rf, B = c0 M_rf + c1 C_rf + K_rf) are stored as padded CSR rows; the
-  unit history is one dense product, [K_hat^-1 M_ff  K_hat^-1 C_ff] [vm, vc].
+  unit history is one dense product, [K_hat^-1 M_ff  K_hat^-1 C_ff] [vm, vc];
+* a table entry with many units (LANES_MIN: a long train of identical cars) has its units'
+  history and update products done side by side, as one matrix product (BLAS) each.
 
 The loop runs in chunks and returns to Python when a one-sided contact opens or closes (the unit
 is condensed again with its new contact set and the step redone), when a step fails to
@@ -228,8 +230,8 @@ def _rail_state(rall, ix, nx, o, xb):
 
 
 @_njit
-def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col, ph_val, vm,
-                    vc, z, hu, Ph):
+def _unit_histories(u_tab, u_lane, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col,
+                    ph_val, vm, vc, z, hu, Ph):
     """The step's history terms of every unit: hu = K_hat^-1 (g + M vm + C vc) + u_const, as
     one dense product [K_hat^-1 M  K_hat^-1 C] [vm, vc] + (K_hat^-1 g + u_const), and
     Ph = g_r + M_rf vm + C_rf vc - B hu (sparse rows over the unit's [vm, vc, hu], held in z).
@@ -238,6 +240,8 @@ def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col,
     products folded into one: short gathered sums are several times dearer per term.)"""
     nmax = KMC.shape[1]
     for e in range(u_tab.shape[0]):
+        if u_lane[e] >= 0:  # (see _lane_histories)
+            continue
         t, n, nr, o, orr = u_tab[e], u_n[e], u_nr[e], u_off[e], r_off[e]
         for a in range(n):
             z[a] = vm[o + a]
@@ -259,10 +263,12 @@ def _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col,
 
 
 @_njit
-def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
+def _vehicle_update(u_tab, u_lane, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
     """The vehicles' new free DOFs u = h + S_r r + S_v r' + S_a r'' (eq. 1), as S_x x over the
     unit's rail state x (see :func:`_rail_forces`)."""
     for e in range(u_tab.shape[0]):
+        if u_lane[e] >= 0:  # (see _lane_update)
+            continue
         t, n, o, orr = u_tab[e], u_n[e], u_off[e], r_off[e]
         _rail_state(rall, x_idx[t], x_n[t], orr, xb)
         Se = Sx[t]
@@ -271,6 +277,62 @@ def _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1):
             for b in range(xb.shape[0]):
                 acc += Se[a, b] * xb[b]
             u1[o + a] = hu[o + a] + acc
+
+
+@_njit
+def _lane_histories(g_tab, g_start, g_units, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz,
+                    ph_col, ph_val, vm, vc, zbuf, hbuf, hu, Ph):
+    """:func:`_unit_histories` for the units that share a table entry with many others, side
+    by side ("lanes"): group g is entry g_tab[g] with the units g_units[g_start[g]:
+    g_start[g + 1]], and its dense products are one matrix product (BLAS) over them, which
+    costs less than one small product per unit (perf_ref's 20 cars: 3.6 against 5.1 us).
+    zbuf, hbuf: scratch for the groups' [vm, vc] and products, lane by lane."""
+    nmax = KMC.shape[1]
+    for g in range(g_tab.shape[0]):
+        t, l0, nl = g_tab[g], g_start[g], g_start[g + 1] - g_start[g]
+        Z = zbuf[2 * nmax * l0:2 * nmax * (l0 + nl)].reshape(2 * nmax, nl)
+        HU = hbuf[nmax * l0:nmax * (l0 + nl)].reshape(nmax, nl)
+        for j in range(nl):
+            e = g_units[l0 + j]
+            o = u_off[e]
+            for a in range(u_n[e]):
+                Z[a, j] = vm[o + a]
+                Z[nmax + a, j] = vc[o + a]
+        np.dot(KMC[t], Z, HU)  # (Z's padding rows stay zero)
+        for j in range(nl):
+            e = g_units[l0 + j]
+            o, orr = u_off[e], r_off[e]
+            for a in range(u_n[e]):
+                hu[o + a] = HU[a, j] + Uc[t, a]
+            for a in range(u_nr[e]):
+                acc = Gr[t, a]
+                for k in range(ph_nnz[t, a]):
+                    c = ph_col[t, a, k]  # over [vm, vc, hu]
+                    v = Z[c, j] if c < 2 * nmax else hu[o + c - 2 * nmax]
+                    acc += ph_val[t, a, k] * v
+                Ph[orr + a] = acc
+
+
+@_njit
+def _lane_update(g_tab, g_start, g_units, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xbuf,
+                 ubuf, u1):
+    """:func:`_vehicle_update` for the lane groups (see :func:`_lane_histories`)."""
+    nmax, xw = Sx.shape[1], Sx.shape[2]
+    for g in range(g_tab.shape[0]):
+        t, l0, nl = g_tab[g], g_start[g], g_start[g + 1] - g_start[g]
+        X = xbuf[xw * l0:xw * (l0 + nl)].reshape(xw, nl)
+        U1 = ubuf[nmax * l0:nmax * (l0 + nl)].reshape(nmax, nl)
+        ix = x_idx[t]
+        for j in range(nl):
+            orr = r_off[g_units[l0 + j]]
+            for b in range(x_n[t]):
+                X[b, j] = rall[ix[b] + orr]
+        np.dot(Sx[t], X, U1)
+        for j in range(nl):
+            e = g_units[l0 + j]
+            o = u_off[e]
+            for a in range(u_n[e]):
+                u1[o + a] = hu[o + a] + U1[a, j]
 
 
 @_njit
@@ -293,7 +355,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             t_x0, t_len, t_nseg, t_act, t_nact, g_coef,
             p_col, p_track, p_group, in_row, in_drow, in_ddrow,
             in_vx, X, R_irr, RD_irr, RA_irr,
-            u_tab, u_n, u_nr, u_off, r_off,
+            u_tab, u_n, u_nr, u_off, r_off, u_lane, g_tab, g_start, g_units,
             Uc, KMC, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
             Sx, Hm,
             c_fi, c_fv, c_ri, c_rv, c_k, c_c, c_one, c_open, c_input,
@@ -342,6 +404,11 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     ud1 = np.empty(d)
     ua1 = np.empty(d)
     z = np.zeros(3 * nmax)  # one unit's [vm, vc, hu] (zeros: the padding is read)
+    n_lanes = max(g_units.shape[0], 1)  # the lane groups' scratch (zeros: padding is read)
+    zbuf = np.zeros(2 * nmax * n_lanes)
+    hbuf = np.zeros(nmax * n_lanes)
+    xbuf = np.zeros(Sx.shape[2] * n_lanes)
+    ubuf = np.zeros(nmax * n_lanes)
     A = np.empty((m, m))
     G = np.empty((w, m))
     Psi = np.empty((w, m))
@@ -375,8 +442,11 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             uu, vv, aa = U[step - 1, k], UD[(step - 1) & 1, k], UA[step - 1, k]
             vm[k] = c0 * uu + c2 * vv + c3 * aa
             vc[k] = c1 * uu + c4 * vv + c5 * aa
-        _unit_histories(u_tab, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col, ph_val,
-                        vm, vc, z, hu, Ph)
+        _unit_histories(u_tab, u_lane, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col,
+                        ph_val, vm, vc, z, hu, Ph)
+        if g_tab.shape[0]:
+            _lane_histories(g_tab, g_start, g_units, u_n, u_nr, u_off, r_off, Uc, KMC, Gr,
+                            ph_nnz, ph_col, ph_val, vm, vc, zbuf, hbuf, hu, Ph)
         # units with no input on the bridge: their rail motion is the irregularity's whatever
         # q is, so their forces are fixed for the step: computed once here (the same products
         # as in the iteration), left out of it, and their share of the convergence test's
@@ -502,7 +572,10 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # computed when it stops on the convergence test, as q1 is not moved after it
             _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0,
                   s0, rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
-        _vehicle_update(u_tab, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1)
+        _vehicle_update(u_tab, u_lane, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1)
+        if g_tab.shape[0]:
+            _lane_update(g_tab, g_start, g_units, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall,
+                         xbuf, ubuf, u1)
         for k in range(d):
             du = u1[k] - U[step - 1, k]
             ud1[k] = c1 * du - c4 * UD[(step - 1) & 1, k] - c5 * UA[step - 1, k]
@@ -867,6 +940,7 @@ def pack(system) -> dict:
                 raise ValueError("unit DOFs and rail inputs must be contiguous")
     arrays["u_tab"] = np.array([tables.add(u) for u in units], dtype=np.int64)
     arrays.update(tables.arrays())
+    arrays.update(_lanes(arrays["u_tab"]))
     contacts = [(e, j, c) for e, u in enumerate(units) for j, c in enumerate(u.model.contacts)
                 if system.analysis.interaction == "vbi"]
     nC = len(contacts)
@@ -933,6 +1007,26 @@ def _contact_rows(model):
     return (*out, np.asarray(model.contact_inputs, dtype=np.int64))
 
 
+LANES_MIN = 16  # units of one table entry computed side by side from this many on (below,
+# the matrix product's call and cache costs outweigh the per-unit products: chunk-min 1.03 for
+# 8 identical cars, 1.01 for 12, 0.95 for 20)
+
+
+def _lanes(u_tab) -> dict:
+    """The lane groups (see :func:`_lane_histories`): the table entries with at least
+    LANES_MIN units, their units, and each unit's group (-1: computed on its own)."""
+    members = {}
+    for e, t in enumerate(u_tab.tolist()):
+        members.setdefault(t, []).append(e)
+    groups = [(t, es) for t, es in members.items() if len(es) >= LANES_MIN]
+    u_lane = np.full(len(u_tab), -1, dtype=np.int64)
+    for g, (_, es) in enumerate(groups):
+        u_lane[es] = g
+    return dict(u_lane=u_lane, g_tab=np.array([t for t, _ in groups], dtype=np.int64),
+                g_start=np.cumsum([0] + [len(es) for _, es in groups]).astype(np.int64),
+                g_units=np.array([e for _, es in groups for e in es], dtype=np.int64))
+
+
 def _check_orders(arrays, orders):
     """Every rail rate a unit's H or S multiplies has its derivative rows (_input_orders)."""
     for e, t in enumerate(arrays["u_tab"]):
@@ -974,8 +1068,8 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["g_coef"],
             arr["p_col"], arr["p_track"], arr["p_group"], arr["in_row"],
             arr["in_drow"], arr["in_ddrow"], in_vx, system.x, r_irr, rd_irr, ra_irr,
-            arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"],
-            arr["Uc"], arr["KMC"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"],
+            arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"], arr["u_lane"],
+            arr["g_tab"], arr["g_start"], arr["g_units"], arr["Uc"], arr["KMC"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"],
             arr["x_n"], arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"],
             arr["c_fi"], arr["c_fv"], arr["c_ri"], arr["c_rv"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
@@ -1009,6 +1103,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
                 arr.update(tables.arrays())
             else:
                 arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
+            arr.update(_lanes(arr["u_tab"]))
             redo[at] = redo.get(at, 0) + 1
             if redo[at] > 10:
                 return "failed", (f"contact set did not settle at step {at} "
