@@ -57,11 +57,13 @@ def format_summary(s: dict, result) -> str:
             f"{r['max_abs_az_m_s2']:10.3f} {r['max_abs_ay_m_s2']:10.3f}"
         )
     if s["vehicles"]:
-        lines += ["", f"{'vehicle':<40} {'body az max [m/s2]':>19} {'body ay max [m/s2]':>19}"]
+        width = max(len("vehicle"), *(len(name) for name in s["vehicles"]))
+        lines += ["", f"{'vehicle':<{width}} {'body az max [m/s2]':>19} "
+                      f"{'body ay max [m/s2]':>19}"]
         for name, r in s["vehicles"].items():
             az = r.get("max_abs_body_az_m_s2")
             ay = r.get("max_abs_body_ay_m_s2")
-            lines.append(f"{name:<40} {az if az is not None else float('nan'):19.3f} "
+            lines.append(f"{name:<{width}} {az if az is not None else float('nan'):19.3f} "
                          f"{ay if ay is not None else float('nan'):19.3f}")
     if s.get("min_wheel_load_ratio") is not None:
         lines += ["", f"minimum wheel-load ratio Q/Q0: {s['min_wheel_load_ratio']:.3f}"]
