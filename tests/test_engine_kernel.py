@@ -259,3 +259,34 @@ def test_lanes_give_the_per_unit_results(monkeypatch):
         assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max(), name
     np.testing.assert_array_equal(a.iterations, b.iterations)
     np.testing.assert_array_equal(a.lifted, b.lifted)
+
+
+def test_lanes_follow_the_contact_changes(monkeypatch):
+    """Wheels lifting on a rough track move their unit to another table entry and out of its
+    lane group (the tables and groups are rebuilt at each change): lanes and per-unit products
+    still give the same run.  Compared over 200 steps with 46 contact changes, while the
+    round-off of the two summation orders (1e-16) has grown to ~1e-8 in the forces; a lift-heavy
+    run amplifies it about tenfold every 25 steps, so a longer comparison would see chaos."""
+    sc = scenario("ktx-power-car")
+    data = sc.data
+    data["irregularity"] = {"kind": "fra-semi-periodic", "fra_class": 6, "seed": 1,
+                            "n_sleeper": 2}  # sleeper-step harmonics: the wheels lift
+    data["train"][0]["speed_kmh"] = 150.0
+    sc = Scenario.from_dict(data)
+    units = sc.runs[0].train.units * (kernel.LANES_MIN + 4)
+    runs = [dataclasses.replace(sc.runs[0], train=Train("t", units))]
+    out = []
+    for lanes_min in (kernel.LANES_MIN, 10**9):
+        monkeypatch.setattr(kernel, "LANES_MIN", lanes_min)
+        system = build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
+        n = 200
+        system.time, system.x = system.time[:n], system.x[:n]
+        system.irr = tuple(a[:n] for a in system.irr)
+        out.append(integrate(system, compiled=True))
+    a, b = out
+    assert (np.diff(a.lifted.astype(int), axis=0) != 0).any(axis=1).sum() > 20
+    np.testing.assert_array_equal(a.lifted, b.lifted)
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    for name, tol in (("u", 1e-8), ("P", 1e-6), ("gap", 1e-6)):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.abs(x - y).max() <= tol * np.abs(y).max(), name
