@@ -586,20 +586,24 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # relative displacement wheel - rail: a sparse row over the free DOFs and one over
             # the rail inputs (absolute indices; padding has weight 0)
             gap = 0.0
-            gv = 0.0
             for a in range(c_fi.shape[1]):
                 gap += c_fv[cc, a] * u1[c_fi[cc, a]]
-                gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
             for a in range(c_ri.shape[1]):
                 gap += c_rv[cc, a] * r[c_ri[cc, a]]
-                gv += c_rv[cc, a] * rd[c_ri[cc, a]]
             GAP[step, c_input[cc]] = gap
             want_open[cc] = c_open[cc]
             if c_one[cc]:
                 # the force it carries (or would carry): an open contact closes only when the
                 # wheel is below the rail and the force would push (with contact damping a
                 # wheel leaving the rail fast would pull), a closed one opens when it pulls
-                force = -c_k[cc] * gap - c_c[cc] * gv
+                force = -c_k[cc] * gap
+                if c_c[cc] != 0.0:  # (the gap's rate only where there is contact damping)
+                    gv = 0.0
+                    for a in range(c_fi.shape[1]):
+                        gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
+                    for a in range(c_ri.shape[1]):
+                        gv += c_rv[cc, a] * rd[c_ri[cc, a]]
+                    force -= c_c[cc] * gv
                 if c_open[cc]:
                     if gap < 0.0 and force > 0.0:
                         want_open[cc] = 0
