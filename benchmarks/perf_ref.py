@@ -10,6 +10,7 @@ iterations_per_step, compile_s (JIT compilation on first use; 0 when the cache i
 setup_s (building the system: modes, condensation, irregularity under every wheel).
 
     python benchmarks/perf_ref.py [--numpy] [--cars N] [--modes M] [--lateral-contact spring]
+                                  [--tolerance TOL] [--repeat N]
 """
 
 from __future__ import annotations
@@ -58,6 +59,9 @@ def main() -> None:
     ap.add_argument("--lateral-contact", choices=("creep", "spring"), default="creep",
                     help="the cars' lateral wheel-rail contact (default creep, the model "
                          "default; spring: the problem as benchmarked in session 1)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run the crossing this many times (wall_s: the first; the JSON line "
+                         "adds the fastest and the median): a shared machine's speed drifts")
     ap.add_argument("--tolerance", type=float, default=None,
                     help="the wheel-rail iteration's tolerance (default: the scenario default)")
     args = ap.parse_args()
@@ -96,10 +100,17 @@ def main() -> None:
         integrate(short, compiled=True)
         compile_s = time.perf_counter() - t0
         print(f"JIT compile / cache load: {compile_s:.2f} s (numba {kernel.numba.__version__})")
-    t0 = time.perf_counter()
-    h = integrate(system, compiled=not args.numpy)
-    wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(args.repeat):
+        run_system = copy.copy(system)  # (fresh units: a contact change would re-condense them)
+        run_system.units = copy.deepcopy(system.units)
+        t0 = time.perf_counter()
+        h = integrate(run_system, compiled=not args.numpy)
+        walls.append(time.perf_counter() - t0)
+    wall = walls[0]
     steps = system.n_steps - 1
+    if args.repeat > 1:
+        print("runs: " + ", ".join(f"{w:.3f}" for w in walls) + " s")
     it = float(np.mean(h.iterations[1:]))
     lifted = int(h.lifted.any(axis=1).sum())
     print(f"time loop: {wall:.3f} s, {steps / wall:,.0f} steps/s, {it:.2f} iterations/step, "
@@ -110,6 +121,8 @@ def main() -> None:
         "setup_s": round(setup_s, 3), "engine": "numpy" if args.numpy else "numba",
         "threads": os.environ.get("NUMBA_NUM_THREADS", "1"),
         "lateral_contact": args.lateral_contact, "tolerance": sc.analysis.tolerance,
+        **({"wall_s_min": round(min(walls), 4), "wall_s_median": round(float(np.median(walls)), 4),
+            "runs": args.repeat} if args.repeat > 1 else {}),
     }))
 
 
