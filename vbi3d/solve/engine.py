@@ -263,8 +263,6 @@ def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
     )
 
 
-
-
 def _update_contacts(unit, u1, ud1, r, rd, system) -> bool:
     """Open contacts in tension, close those that penetrate; True if the set changed."""
     model = unit.model

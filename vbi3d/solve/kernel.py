@@ -233,8 +233,8 @@ def _rail_state(rall, ix, nx, o, xb):
 def _unit_histories(u_tab, u_lane, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz, ph_col,
                     ph_val, vm, vc, z, hu, Ph):
     """The step's history terms of every unit: hu = K_hat^-1 (g + M vm + C vc) + u_const, as
-    one dense product [K_hat^-1 M  K_hat^-1 C] [vm, vc] + (K_hat^-1 g + u_const), and
-    Ph = g_r + M_rf vm + C_rf vc - B hu (sparse rows over the unit's [vm, vc, hu], held in z).
+    one dense product [K_hat^-1 M  K_hat^-1 C] [vm, vc] + (K_hat^-1 g + u_const), and Ph
+    (:func:`_history_forces`; z holds the unit's [vm, vc]).
 
     (M and C as sparse rows before the dense K_hat^-1 took more time than the zeros of the
     products folded into one: short gathered sums are several times dearer per term.)"""
@@ -254,12 +254,21 @@ def _unit_histories(u_tab, u_lane, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz,
             for b in range(2 * nmax):
                 acc += Ke[a, b] * z[b]
             hu[o + a] = acc
-            z[2 * nmax + a] = acc
-        for a in range(nr):
-            acc = Gr[t, a]
-            for k in range(ph_nnz[t, a]):
-                acc += ph_val[t, a, k] * z[ph_col[t, a, k]]
-            Ph[orr + a] = acc
+        _history_forces(t, nr, 2 * nmax, Gr, ph_nnz, ph_col, ph_val, z, hu[o:o + n],
+                        Ph[orr:orr + nr])
+
+
+@_njit
+def _history_forces(t, nr, nvc, Gr, ph_nnz, ph_col, ph_val, vmvc, hu_e, Ph_e):
+    """Ph = g_r + M_rf vm + C_rf vc - B hu of one unit of table entry t: sparse rows over its
+    [vm, vc, hu] (columns below nvc = 2 nmax in vmvc, its [vm, vc] padded; the others in
+    hu_e, its hu)."""
+    for a in range(nr):
+        acc = Gr[t, a]
+        for k in range(ph_nnz[t, a]):
+            c = ph_col[t, a, k]
+            acc += ph_val[t, a, k] * (vmvc[c] if c < nvc else hu_e[c - nvc])
+        Ph_e[a] = acc
 
 
 @_njit
@@ -301,16 +310,11 @@ def _lane_histories(g_tab, g_start, g_units, u_n, u_nr, u_off, r_off, Uc, KMC, G
         np.dot(KMC[t], Z, HU)  # (Z's padding rows stay zero)
         for j in range(nl):
             e = g_units[l0 + j]
-            o, orr = u_off[e], r_off[e]
-            for a in range(u_n[e]):
+            o, orr, n, nr = u_off[e], r_off[e], u_n[e], u_nr[e]
+            for a in range(n):
                 hu[o + a] = HU[a, j] + Uc[t, a]
-            for a in range(u_nr[e]):
-                acc = Gr[t, a]
-                for k in range(ph_nnz[t, a]):
-                    c = ph_col[t, a, k]  # over [vm, vc, hu]
-                    v = Z[c, j] if c < 2 * nmax else hu[o + c - 2 * nmax]
-                    acc += ph_val[t, a, k] * v
-                Ph[orr + a] = acc
+            _history_forces(t, nr, 2 * nmax, Gr, ph_nnz, ph_col, ph_val, Z[:, j], hu[o:o + n],
+                            Ph[orr:orr + nr])
 
 
 @_njit
@@ -403,7 +407,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     u1 = np.empty(d)
     ud1 = np.empty(d)
     ua1 = np.empty(d)
-    z = np.zeros(3 * nmax)  # one unit's [vm, vc, hu] (zeros: the padding is read)
+    z = np.zeros(2 * nmax)  # one unit's [vm, vc] (zeros: the padding is read)
     n_lanes = max(g_units.shape[0], 1)  # the lane groups' scratch (zeros: padding is read)
     zbuf = np.zeros(2 * nmax * n_lanes)
     hbuf = np.zeros(nmax * n_lanes)
@@ -819,7 +823,7 @@ class _Tables:
     def _zero(self):
         nmax, rmax = self.nmax, self.rmax
         return dict(Uc=np.zeros(nmax), KMC=np.zeros((nmax, 2 * nmax)), Gr=np.zeros(rmax),
-                    Sm=np.zeros((3, nmax, rmax)), Hm=np.zeros((3, rmax, rmax)),
+                    Hm=np.zeros((3, rmax, rmax)),
                     x_idx=np.zeros(0, dtype=np.int64), Hx=np.zeros((rmax, 0)),
                     Sx=np.zeros((nmax, 0)), ph=[])
 
@@ -860,7 +864,7 @@ class _Tables:
         Hx = np.array([Hm[k, :, b] for k, b in cols]).T.reshape(rmax, len(cols))
         Sx = np.array([Sm[k, :, b] for k, b in cols]).T.reshape(nmax, len(cols))
         Uc = _pad(unit.Kinv @ unit.g_f + unit.u_const, nmax)
-        e = dict(Uc=Uc, KMC=KMC, Gr=_pad(unit.g_r, rmax), Sm=Sm, Hm=Hm, x_idx=x_idx, Hx=Hx,
+        e = dict(Uc=Uc, KMC=KMC, Gr=_pad(unit.g_r, rmax), Hm=Hm, x_idx=x_idx, Hx=Hx,
                  Sx=Sx, ph=_csr([unit.Mrf, unit.Crf, -unit.B], [0, nmax, 2 * nmax]))
         key = b"".join(v.tobytes() for name, v in e.items() if name != "ph")
         key += b"".join(repr(x.shape).encode() + x.tobytes() for x in e["ph"])

@@ -394,11 +394,11 @@ def _irregularity_under_wheels(tracks, runs, inputs, path, x, dt):
             continue
         # evaluated once per path (the inputs of an axle share theirs): values and slopes are
         # (4, n, paths), the rails z_L, z_R, y_L, y_R
-        kinds, first = np.unique(path[sel], return_index=True)
+        paths, first = np.unique(path[sel], return_index=True)
         values, slopes = irr.rails(x[:, np.asarray(sel)[first]])
         for i in sel:
             inp = inputs[i]
-            col = np.searchsorted(kinds, path[i])
+            col = np.searchsorted(paths, path[i])
             if inp["vertical"]:
                 rows = (0, 1) if inp["side"] == 0 else ((0,) if inp["side"] > 0 else (1,))
                 weight = 1.0 / len(rows)
