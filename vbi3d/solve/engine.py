@@ -156,14 +156,15 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
                 Hr, Hv, Ha = unit.H
                 p0[i] = Ph + Hr @ r0[i] + Hv @ rd0[i] + Ha @ ra0[i]
 
-            def rail_forces(qn, p0=p0, R1=R1, R2=R2, psi=psi):
+            def rail_forces(qn, p0=p0, R1=R1, R2=R2, psi=psi, r0=r0):
+                # (P and the rail displacement under every input, bridge and irregularity)
                 r, rd, ra = psi @ qn, R1 @ qn, R2 @ qn
                 P = p0.copy()
                 for unit in system.units:
                     i = unit.inputs
                     Hr, Hv, Ha = unit.H
                     P[i] += Hr @ r[i] + Hv @ rd[i] + Ha @ ra[i]
-                return P, r
+                return P, r + r0
 
             if a.coupling == "direct":
                 G = np.zeros((w, m))
@@ -184,7 +185,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
                 except StepFailure as exc:
                     exc.history = h
                     raise
-            r_tot = rb + r0
+            r_tot = rb
             rd_tot = R1 @ q1 + rd0
             ra_tot = R2 @ q1 + ra0
             u1 = np.empty(d)
@@ -235,13 +236,16 @@ def _iterate(rail_forces, psi, kb, hist_b, q_guess, analysis, step, time):
     P_prev = r_prev = None
     error = np.inf
     change_prev, theta_prev = 0.0, np.inf
+    r_scale = 1e-9
     for it in range(1, analysis.max_iterations + 1):
         P, r = rail_forces(q1)
+        if it == 1:  # (the scale of r's changes: the first iterate's largest |r|)
+            r_scale = max(np.max(np.abs(r), initial=0.0), 1e-9)
         q_new = (psi.T @ P + hist_b) / kb
         res = q_new - q1
         if P_prev is not None:
             change = max(np.max(np.abs(P - P_prev)) / max(np.max(np.abs(P)), 1.0),
-                         np.max(np.abs(r - r_prev)) / max(np.max(np.abs(r)), 1e-9))
+                         np.max(np.abs(r - r_prev)) / r_scale)
             theta = change / change_prev if change_prev > 0.0 else np.inf
             error = error_estimate(change, max(theta, theta_prev))
             change_prev, theta_prev = change, theta

@@ -145,21 +145,31 @@ def _row_dots(p_n, p_idx, A, vec, out):
 @_njit
 def _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0, s0,
           rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc):
-    """One evaluation of the coupling for modal coordinates q1, for the units au[:n_au]:
-
-    * the rail displacement (and with derivatives >= 1 velocity, with 2 acceleration) under
-      their inputs (eq. 3 of system.py and its time derivatives, convective terms included),
-      from the rows of their points: input i's shape is row in_row[i], its first and second
-      x-derivatives rows in_drow[i] and in_ddrow[i] (the always-zero entry s0[4 nP] for an
-      input whose rates nothing reads);
-    * their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), by :func:`_rail_forces`.
+    """One evaluation of the coupling for modal coordinates q1, for the units au[:n_au]: the
+    rows s0 at q1 (:func:`_row_dots`), the rail motion under their inputs (:func:`_rail_motion`)
+    and their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), by :func:`_rail_forces`.
 
     r (rall[:w]) and Pc are overwritten in place; returned are the largest changes of the
     two from what they held (the previous iterate) and their largest magnitudes, for the
     convergence test.  The other units' inputs are off the bridge: their rail motion is
     r0, rd0, ra0 whatever q1 is, their forces are set once per step."""
-    w = r0.shape[0]
     _row_dots(p_n, p_idx, psi, q1, s0)
+    dr, rmax = _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall,
+                            derivatives, au, n_au, u_nr, r_off)
+    dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
+    return dP, Pmax, dr, rmax
+
+
+@_njit
+def _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall, derivatives,
+                 au, n_au, u_nr, r_off):
+    """The rail displacement (and with derivatives >= 1 velocity, with 2 acceleration) under
+    the inputs of the units au[:n_au] (eq. 3 of system.py and its time derivatives, convective
+    terms included), from the rows s0 of their points: input i's shape is row in_row[i], its
+    first and second x-derivatives rows in_drow[i] and in_ddrow[i] (the always-zero entry
+    s0[4 nP] for an input whose rates nothing reads).  Returns the largest change of r and
+    its largest magnitude."""
+    w = r0.shape[0]
     dr, rmax = 0.0, 0.0
     for k in range(n_au):
         e = au[k]
@@ -177,8 +187,73 @@ def _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0
                 if derivatives >= 2:
                     rall[2 * w + i] = (c0 * sv + 2.0 * c1 * vx * sd + vx * vx * s0[in_ddrow[i]]
                                        + ra0[i])
-    dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
-    return dP, Pmax, dr, rmax
+    return dr, rmax
+
+
+@_njit
+def _row_pass(p_n, p_idx, psi, q1, s0, ds, is_r, Hs, u_hs, p_first, Pc, au, n_au, u_nr, r_off):
+    """An evaluation after the step's first, in the points' rows: the rows' change
+    ds = s(q1) - s0 (s0 updated, :func:`_row_changes`), and the forces' change H_s ds of every
+    unit au[:n_au] added to Pc.  H_s (:func:`_row_tables`) is the unit's H over its rail state
+    times the map from its points' rows (a contiguous slice from row 4 p_first) to that state:
+    one dense product on contiguous rows, where the first pass gathers the inputs' rail motion
+    and then the state (perf_ref's 13 cars on the bridge: 2.3 against 3.9 us).  The rail
+    motion itself is not formed: its change is the rows' (is_r: 1 for the rows of order 0 that
+    an input reads).
+
+    Returned: the largest change of P and of r, and the largest |P|."""
+    dr = _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r)
+    dP, Pmax = 0.0, 0.0
+    sw = Hs.shape[2]
+    for k in range(n_au):
+        e = au[k]
+        o, j0 = r_off[e], 4 * p_first[e]
+        He = Hs[u_hs[e]]
+        # over the padded width (zero columns meet the next unit's rows, or ds's zero tail)
+        dse = ds[j0:j0 + sw]
+        for a in range(u_nr[e]):
+            acc = 0.0
+            for b in range(sw):
+                acc += He[a, b] * dse[b]
+            v = Pc[o + a] + acc
+            dP = max(dP, abs(acc))
+            Pmax = max(Pmax, abs(v))
+            Pc[o + a] = v
+    return dP, Pmax, dr
+
+
+@_njit
+def _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r):
+    """:func:`_row_dots` of q1 into s0, keeping the change of every row in ds; returns the
+    largest change of a row of order 0 that an input reads (is_r), the change of r."""
+    dr = 0.0
+    for p in range(p_n.shape[0]):
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
+        for a in range(p_n[p]):
+            v = q1[p_idx[p, a]]
+            t0 += psi[p, a, 0] * v
+            t1 += psi[p, a, 1] * v
+            t2 += psi[p, a, 2] * v
+            t3 += psi[p, a, 3] * v
+        j = 4 * p
+        d0 = t0 - s0[j]
+        d1 = t1 - s0[j + 1]
+        d2 = t2 - s0[j + 2]
+        d3 = t3 - s0[j + 3]
+        dr = max(dr, abs(d0) * is_r[j], abs(d1) * is_r[j + 1], abs(d2) * is_r[j + 2],
+                 abs(d3) * is_r[j + 3])
+        s0[j] = t0
+        s0[j + 1] = t1
+        s0[j + 2] = t2
+        s0[j + 3] = t3
+        ds[j] = d0
+        ds[j + 1] = d1
+        ds[j + 2] = d2
+        ds[j + 3] = d3
+    return dr
 
 
 @_njit
@@ -361,7 +436,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off, u_lane, g_tab, g_start, g_units,
             Uc, KMC, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
-            Sx, Hm,
+            Sx, Hm, is_r, Hs, u_hs, p_first,
             c_fi, c_fv, c_ri, c_rv, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, ITER, LIFT, GAP,
             want_open):
@@ -380,7 +455,8 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     p_n = np.zeros(nP, dtype=np.int64)
     psi = np.zeros((nP, amax, 4))
     # row values; entry nW stays zero (the derivative rows of inputs whose rates nothing reads)
-    s0 = np.zeros(nW + 1)
+    s0 = np.zeros(nW + Hs.shape[2])  # (the tail: the padded columns of _row_pass read it)
+    ds = np.zeros(nW + Hs.shape[2])
     s1 = np.zeros(nW + 1)
     Prow = np.zeros(nW)
     au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
@@ -525,12 +601,18 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         omega_r = 1.0
         have_prev = False
         changes[0], changes[1] = 0.0, 0.0  # the last contraction ratio and change
-        fresh = False  # r, rd, ra and Pc belong to the accepted q1
+        fresh = False  # Pc and the rows s0 belong to the accepted q1
+        r_scale = 1e-9
         while not converged:
             iters += 1
-            dP, Pmax, dr, rmax = _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1,
-                                       c0, c1, r0, rd0, ra0, s0, rall, derivatives, au, n_au,
-                                       u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
+            if iters == 1:
+                dP, Pmax, dr, rmax = _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx,
+                                           q1, c0, c1, r0, rd0, ra0, s0, rall, derivatives, au,
+                                           n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
+                r_scale = max(rmax, rmax0)  # (the test's scale of r: the first iterate's)
+            else:
+                dP, Pmax, dr = _row_pass(p_n, p_idx, psi, q1, s0, ds, is_r, Hs, u_hs, p_first,
+                                         Pc, au, n_au, u_nr, r_off)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
                 for j in range(m):
@@ -541,7 +623,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                 # changes from the previous iterate (the units off the bridge change nothing:
                 # their share of the scales is in Pmax0, rmax0), and the error estimate of
                 # the iterate they belong to (see error_estimate)
-                change = max(dP / max(Pmax, Pmax0), dr / max(rmax, rmax0))
+                change = max(dP / max(Pmax, Pmax0), dr / r_scale)
                 theta = change / changes[1] if changes[1] > 0.0 else np.inf
                 resid = error_estimate(change, max(theta, changes[0]))
                 changes[0], changes[1] = theta, change
@@ -570,10 +652,13 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             have_prev = True
         if not converged:
             return NOT_CONVERGED, step, resid
-        if not fresh:
-            # rail motion and forces of the accepted q1 (the rail rates only where a unit
-            # feels them: otherwise rd, ra enter nothing below); the iteration leaves them
-            # computed when it stops on the convergence test, as q1 is not moved after it
+        # rail motion (the rates only where a unit feels them: otherwise rd, ra enter nothing
+        # below) and forces of the accepted q1: when the iteration stops on the convergence
+        # test, q1 is not moved after its last pass, which left the forces and rows computed
+        if fresh:
+            _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall,
+                         derivatives, au, n_au, u_nr, r_off)
+        else:
             _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0,
                   s0, rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
         _vehicle_update(u_tab, u_lane, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1)
@@ -992,6 +1077,7 @@ def pack(system) -> dict:
     arrays.update(_group_coef(arrays["row_kind"], arrays["p_nrow"],
                               _kind_coef(arrays["kinds"], coef, class_track, arrays["t_len"])))
     _check_orders(arrays, orders)
+    arrays.update(_row_tables(arrays, system))
     feedback = any(np.any(np.asarray(H) != 0.0) for u in units for H in u.H)
     arrays["feedback"] = bool(feedback)
     # rail velocities/accelerations (and the shape derivatives they need) only where used
@@ -1033,6 +1119,56 @@ def _lanes(u_tab) -> dict:
     return dict(u_lane=u_lane, g_tab=np.array([t for t, _ in groups], dtype=np.int64),
                 g_start=np.cumsum([0] + [len(es) for _, es in groups]).astype(np.int64),
                 g_units=np.array([e for _, es in groups for e in es], dtype=np.int64))
+
+
+def _row_tables(arrays, system) -> dict:
+    """Each unit's rail forces over its points' rows, for :func:`_row_pass`: H_s = H_x X,
+    where X maps the rows of the unit's points (row 4 p_first on, contiguous) to its rail
+    state x (the rows' part of it: x = x_q0 + X s, eq. 3 and its rates as in
+    :func:`_rail_motion`).  Units with the same table entry, the same rows relative to their
+    first and the same speeds share one H_s.  Also is_r: 1 for the rows of order 0 that an
+    input reads (the rows whose change is a change of rail displacement)."""
+    c0, c1 = system.newmark.c[0], system.newmark.c[1]
+    w = arrays["tables"].w
+    nW = 4 * len(arrays["p_col"])
+    vx = np.asarray(system.input_vx, dtype=float)
+    rows = np.stack([arrays["in_row"], arrays["in_drow"], arrays["in_ddrow"]])  # (3, w)
+    n_units = len(arrays["u_tab"])
+    p_first = np.zeros(n_units, dtype=np.int64)
+    spans = []
+    for e in range(n_units):
+        o, nr = arrays["r_off"][e], arrays["u_nr"][e]
+        used = rows[:, o:o + nr][rows[:, o:o + nr] < nW]
+        lo = int(used.min()) // 4 if used.size else 0
+        hi = int(used.max()) // 4 + 1 if used.size else lo
+        p_first[e] = lo
+        spans.append(4 * (hi - lo))
+    sw = max(8, (max(spans + [1]) + 7) // 8 * 8)
+    rmax = arrays["Hx"].shape[1]
+    entries, index = [], {}
+    u_hs = np.zeros(n_units, dtype=np.int64)
+    for e in range(n_units):
+        t, o, nr = arrays["u_tab"][e], arrays["r_off"][e], arrays["u_nr"][e]
+        rel = np.where(rows[:, o:o + nr] < nW, rows[:, o:o + nr] - 4 * p_first[e], -1)
+        key = (int(t), rel.tobytes(), vx[o:o + nr].tobytes())
+        if key not in index:
+            H = np.zeros((rmax, sw))
+            for b in range(arrays["x_n"][t]):
+                order, i = divmod(int(arrays["x_idx"][t, b]), w)
+                col = arrays["Hx"][t, :, b]
+                # x_b's rows and weights: r = s, r' = c1 s + v s', r'' = c0 s + 2 c1 v s' + v^2 s''
+                v = vx[o + i]
+                weights = ((1.0,), (c1, v), (c0, 2.0 * c1 * v, v * v))[order]
+                for k, wgt in enumerate(weights):
+                    if rel[k, i] >= 0:
+                        H[:, rel[k, i]] += wgt * col
+            index[key] = len(entries)
+            entries.append(H)
+        u_hs[e] = index[key]
+    is_r = np.zeros(nW + sw)
+    is_r[arrays["in_row"][arrays["in_row"] < nW]] = 1.0
+    Hs = np.stack(entries) if entries else np.zeros((1, rmax, sw))
+    return dict(Hs=Hs, u_hs=u_hs, p_first=p_first, is_r=is_r)
 
 
 def _check_orders(arrays, orders):
@@ -1079,7 +1215,8 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["u_tab"], arr["u_n"], arr["u_nr"], arr["u_off"], arr["r_off"], arr["u_lane"],
             arr["g_tab"], arr["g_start"], arr["g_units"],
             arr["Uc"], arr["KMC"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"],
-            arr["x_n"], arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"],
+            arr["x_n"], arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"], arr["is_r"], arr["Hs"],
+            arr["u_hs"], arr["p_first"],
             arr["c_fi"], arr["c_fv"], arr["c_ri"], arr["c_rv"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
@@ -1113,6 +1250,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             else:
                 arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)
             arr.update(_lanes(arr["u_tab"]))
+            arr.update(_row_tables(arr, system))
             redo[at] = redo.get(at, 0) + 1
             if redo[at] > 10:
                 return "failed", (f"contact set did not settle at step {at} "
