@@ -16,8 +16,11 @@ What keeps a step cheap:
   perf_ref's axles: two vertical rows, one lateral and its derivative fill the four rows a
   point evaluates at once);
 * vehicles enter only through their condensed step matrices (eqs. 1-2 of ``system.py``), so an
-  iteration of the wheel-rail loop is a few small matrix-vector products per unit: one per
-  unit, H_x over its *rail state* (the entries of r, r', r'' its H or S multiply);
+  iteration of the wheel-rail loop is a few small matrix-vector products per unit: in a
+  step's first pass H_x over its *rail state* (the entries of r, r', r'' its H or S multiply),
+  in the later ones H_s over the change of its points' rows (H_x times the map from the rows
+  to the rail state: contiguous, nothing gathered, and the rail motion is not formed until
+  the iterate is accepted);
 * units with no input on the bridge are left out of the iteration: their rail motion does not
   depend on q, so their forces are computed once per step;
 * identical units (same model, same contact state) share one set of step matrices (a *table*
