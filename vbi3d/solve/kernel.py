@@ -51,13 +51,15 @@ AVAILABLE = numba is not None
 FINISHED, CONTACT_CHANGED, NOT_CONVERGED = 0, 1, 2
 
 
-def _njit(fn):
+def _njit(fn=None, **options):
     # error_model="numpy": a division by zero gives inf/nan instead of raising, so numba does
     # not test every division (none is expected: the kernel's divisors are lengths, stiffnesses
     # and guarded changes); measured 0.98-0.995 of the time on perf_ref
+    if fn is None:
+        return lambda f: _njit(f, **options)
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")(fn)
+    return numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", **options)(fn)
 
 
 @_njit
@@ -146,24 +148,6 @@ def _row_dots(p_n, p_idx, A, vec, out):
 
 
 @_njit
-def _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0, s0,
-          rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc):
-    """One evaluation of the coupling for modal coordinates q1, for the units au[:n_au]: the
-    rows s0 at q1 (:func:`_row_dots`), the rail motion under their inputs (:func:`_rail_motion`)
-    and their rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2), by :func:`_rail_forces`.
-
-    r (rall[:w]) and Pc are overwritten in place; returned are the largest changes of the
-    two from what they held (the previous iterate) and their largest magnitudes, for the
-    convergence test.  The other units' inputs are off the bridge: their rail motion is
-    r0, rd0, ra0 whatever q1 is, their forces are set once per step."""
-    _row_dots(p_n, p_idx, psi, q1, s0)
-    dr, rmax = _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall,
-                            derivatives, au, n_au, u_nr, r_off)
-    dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
-    return dP, Pmax, dr, rmax
-
-
-@_njit
 def _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall, derivatives,
                  au, n_au, u_nr, r_off):
     """The rail displacement (and with derivatives >= 1 velocity, with 2 acceleration) under
@@ -194,18 +178,16 @@ def _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, ral
 
 
 @_njit
-def _row_pass(p_n, p_idx, psi, q1, s0, ds, is_r, Hs, u_hs, p_first, Pc, au, n_au, u_nr, r_off):
-    """An evaluation after the step's first, in the points' rows: the rows' change
-    ds = s(q1) - s0 (s0 updated, :func:`_row_changes`), and the forces' change H_s ds of every
-    unit au[:n_au] added to Pc.  H_s (:func:`_row_tables`) is the unit's H over its rail state
-    times the map from its points' rows (a contiguous slice from row 4 p_first) to that state:
-    one dense product on contiguous rows, where the first pass gathers the inputs' rail motion
-    and then the state (perf_ref's 13 cars on the bridge: 2.3 against 3.9 us).  The rail
-    motion itself is not formed: its change is the rows' (is_r: 1 for the rows of order 0 that
-    an input reads).
+def _row_forces(ds, Hs, u_hs, p_first, Pc, au, n_au, u_nr, r_off):
+    """An evaluation after the step's first, in the points' rows: the forces' change H_s ds
+    of every unit au[:n_au], for the rows' change ds (:func:`_row_changes`), added to Pc.
+    H_s (:func:`_row_tables`) is the unit's H over its rail state times the map from its
+    points' rows (a contiguous slice from row 4 p_first) to that state: one dense product on
+    contiguous rows, where the first pass gathers the inputs' rail motion and then the state
+    (perf_ref's 13 cars on the bridge: 2.1 against 3.9 us for the whole pass).  The rail
+    motion itself is not formed until an iterate is accepted.
 
-    Returned: the largest change of P and of r, and the largest |P|."""
-    dr = _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r)
+    Returned: the largest change of P and the largest |P|."""
     dP, Pmax = 0.0, 0.0
     sw = Hs.shape[2]
     for k in range(n_au):
@@ -222,13 +204,14 @@ def _row_pass(p_n, p_idx, psi, q1, s0, ds, is_r, Hs, u_hs, p_first, Pc, au, n_au
             dP = max(dP, abs(acc))
             Pmax = max(Pmax, abs(v))
             Pc[o + a] = v
-    return dP, Pmax, dr
+    return dP, Pmax
 
 
 @_njit
 def _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r):
     """:func:`_row_dots` of q1 into s0, keeping the change of every row in ds; returns the
-    largest change of a row of order 0 that an input reads (is_r), the change of r."""
+    largest change of a row of order 0 that an input reads (is_r: the rows whose change is a
+    change of rail displacement)."""
     dr = 0.0
     for p in range(p_n.shape[0]):
         t0 = 0.0
@@ -332,21 +315,21 @@ def _unit_histories(u_tab, u_lane, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz,
             for b in range(2 * nmax):
                 acc += Ke[a, b] * z[b]
             hu[o + a] = acc
-        _history_forces(t, nr, 2 * nmax, Gr, ph_nnz, ph_col, ph_val, z, hu[o:o + n],
-                        Ph[orr:orr + nr])
+        _history_forces(t, nr, 2 * nmax, Gr, ph_nnz, ph_col, ph_val, z, 0, 1, hu, o, Ph, orr)
 
 
-@_njit
-def _history_forces(t, nr, nvc, Gr, ph_nnz, ph_col, ph_val, vmvc, hu_e, Ph_e):
+@_njit(inline="always")
+def _history_forces(t, nr, nvc, Gr, ph_nnz, ph_col, ph_val, z, zo, zs, hu, o, Ph, orr):
     """Ph = g_r + M_rf vm + C_rf vc - B hu of one unit of table entry t: sparse rows over its
-    [vm, vc, hu] (columns below nvc = 2 nmax in vmvc, its [vm, vc] padded; the others in
-    hu_e, its hu)."""
+    [vm, vc, hu] (columns c below nvc = 2 nmax: its [vm, vc] padded, z[zo + c zs]; the others
+    its hu, from hu[o]), into Ph from Ph[orr].  (Offsets, not views: see _kernel's note on
+    reference counts.)"""
     for a in range(nr):
         acc = Gr[t, a]
         for k in range(ph_nnz[t, a]):
             c = ph_col[t, a, k]
-            acc += ph_val[t, a, k] * (vmvc[c] if c < nvc else hu_e[c - nvc])
-        Ph_e[a] = acc
+            acc += ph_val[t, a, k] * (z[zo + c * zs] if c < nvc else hu[o + c - nvc])
+        Ph[orr + a] = acc
 
 
 @_njit
@@ -391,8 +374,8 @@ def _lane_histories(g_tab, g_start, g_units, u_n, u_nr, u_off, r_off, Uc, KMC, G
             o, orr, n, nr = u_off[e], r_off[e], u_n[e], u_nr[e]
             for a in range(n):
                 hu[o + a] = HU[a, j] + Uc[t, a]
-            _history_forces(t, nr, 2 * nmax, Gr, ph_nnz, ph_col, ph_val, Z[:, j], hu[o:o + n],
-                            Ph[orr:orr + nr])
+            _history_forces(t, nr, 2 * nmax, Gr, ph_nnz, ph_col, ph_val, zbuf, 2 * nmax * l0 + j,
+                            nl, hu, o, Ph, orr)
 
 
 @_njit
@@ -458,7 +441,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     p_n = np.zeros(nP, dtype=np.int64)
     psi = np.zeros((nP, amax, 4))
     # row values; entry nW stays zero (the derivative rows of inputs whose rates nothing reads)
-    s0 = np.zeros(nW + Hs.shape[2])  # (the tail: the padded columns of _row_pass read it)
+    s0 = np.zeros(nW + Hs.shape[2])  # (the tail: the padded columns of _row_forces read it)
     ds = np.zeros(nW + Hs.shape[2])
     s1 = np.zeros(nW + 1)
     Prow = np.zeros(nW)
@@ -608,14 +591,22 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         r_scale = 1e-9
         while not converged:
             iters += 1
+            # one evaluation of the coupling at q1 for the units on the bridge: rail motion
+            # and rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2); the changes from the
+            # previous iterate and the largest magnitudes are the convergence test's.  (The
+            # loop calls these leaves itself: a compiled helper that calls others pays an
+            # atomic reference count up and down for every array it is passed, which cost
+            # 8 % of the step.)
             if iters == 1:
-                dP, Pmax, dr, rmax = _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx,
-                                           q1, c0, c1, r0, rd0, ra0, s0, rall, derivatives, au,
-                                           n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
+                _row_dots(p_n, p_idx, psi, q1, s0)
+                dr, rmax = _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0,
+                                        ra0, rall, derivatives, au, n_au, u_nr, r_off)
+                dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc,
+                                        au, n_au)
                 r_scale = max(rmax, rmax0)  # (the test's scale of r: the first iterate's)
-            else:
-                dP, Pmax, dr = _row_pass(p_n, p_idx, psi, q1, s0, ds, is_r, Hs, u_hs, p_first,
-                                         Pc, au, n_au, u_nr, r_off)
+            else:  # the later passes in the points' rows
+                dr = _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r)
+                dP, Pmax = _row_forces(ds, Hs, u_hs, p_first, Pc, au, n_au, u_nr, r_off)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
                 for j in range(m):
@@ -662,8 +653,10 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall,
                          derivatives, au, n_au, u_nr, r_off)
         else:
-            _pass(p_n, p_idx, psi, in_row, in_drow, in_ddrow, in_vx, q1, c0, c1, r0, rd0, ra0,
-                  s0, rall, derivatives, au, n_au, u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, xb, Pc)
+            _row_dots(p_n, p_idx, psi, q1, s0)
+            _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, rall,
+                         derivatives, au, n_au, u_nr, r_off)
+            _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
         _vehicle_update(u_tab, u_lane, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall, xb, u1)
         if g_tab.shape[0]:
             _lane_update(g_tab, g_start, g_units, u_n, u_off, r_off, x_n, x_idx, Sx, hu, rall,
@@ -1125,7 +1118,7 @@ def _lanes(u_tab) -> dict:
 
 
 def _row_tables(arrays, system) -> dict:
-    """Each unit's rail forces over its points' rows, for :func:`_row_pass`: H_s = H_x X,
+    """Each unit's rail forces over its points' rows, for :func:`_row_forces`: H_s = H_x X,
     where X maps the rows of the unit's points (row 4 p_first on, contiguous) to its rail
     state x (the rows' part of it: x = x_q0 + X s, eq. 3 and its rates as in
     :func:`_rail_motion`).  Units with the same table entry, the same rows relative to their
