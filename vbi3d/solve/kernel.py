@@ -461,14 +461,10 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     rd = rall[w:2 * w]
     ra = rall[2 * w:]
     xb = np.zeros(Hx.shape[2])  # one unit's rail state (zeros: the padding is read)
-    Pc = np.empty(w)
     Ph = np.empty(w)
     hu = np.empty(d)
     vm = np.empty(d)
     vc = np.empty(d)
-    u1 = np.empty(d)
-    ud1 = np.empty(d)
-    ua1 = np.empty(d)
     z = np.zeros(2 * nmax)  # one unit's [vm, vc] (zeros: the padding is read)
     n_lanes = max(g_units.shape[0], 1)  # the lane groups' scratch (zeros: padding is read)
     zbuf = np.zeros(2 * nmax * n_lanes)
@@ -485,6 +481,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     changes = np.zeros(2)
 
     for step in range(start, stop):
+        # the step's rows of the history are its working arrays (a step redone after a
+        # change of contact rewrites them; the velocities' ring keeps the previous row)
+        u1, ud1, ua1, Pc = U[step], UD[step & 1], UA[step], P[step]
         _shapes(X[step], p_col, p_track, p_seg, t_x0, t_len, t_nseg, t_act, t_nact, p_group,
                 g_coef, p_n, p_idx, psi)
         for j in range(m):
@@ -676,7 +675,6 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             for a in range(c_ri.shape[1]):
                 gap += c_rv[cc, a] * r[c_ri[cc, a]]
             GAP[step, c_input[cc]] = gap
-            want_open[cc] = c_open[cc]
             if c_one[cc]:
                 # the force it carries (or would carry): an open contact closes only when the
                 # wheel is below the rail and the force would push (with contact damping a
@@ -689,27 +687,23 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                     for a in range(c_ri.shape[1]):
                         gv += c_rv[cc, a] * rd[c_ri[cc, a]]
                     force -= c_c[cc] * gv
-                if c_open[cc]:
-                    if gap < 0.0 and force > 0.0:
-                        want_open[cc] = 0
+                flip = (gap < 0.0 and force > 0.0) if c_open[cc] else force < 0.0
+                if flip:
+                    if not changed:  # (want_open: the contact set wanted, written on a change)
+                        want_open[:] = c_open
                         changed = True
-                elif force < 0.0:
-                    want_open[cc] = 1
-                    changed = True
-            LIFT[step, c_input[cc]] = c_open[cc] == 1
+                    want_open[cc] = 1 - c_open[cc]
+                if c_open[cc]:  # (the row starts all False)
+                    LIFT[step, c_input[cc]] = True
         if changed:
+            for cc in range(c_k.shape[0]):  # (the step is redone: its row starts again)
+                LIFT[step, c_input[cc]] = False
             return CONTACT_CHANGED, step, 0.0
         for j in range(m):
             du = q1[j] - Q[step - 1, j]
             Q[step, j] = q1[j]
             QD[step, j] = c1 * du - c4 * QD[step - 1, j] - c5 * QA[step - 1, j]
             QA[step, j] = c0 * du - c2 * QD[step - 1, j] - c3 * QA[step - 1, j]
-        for k in range(d):
-            U[step, k] = u1[k]
-            UD[step & 1, k] = ud1[k]
-            UA[step, k] = ua1[k]
-        for i in range(w):
-            P[step, i] = Pc[i]
         ITER[step] = iters
     return FINISHED, stop, 0.0
 
