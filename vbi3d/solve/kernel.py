@@ -422,7 +422,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             in_vx, X, R_irr, RD_irr, RA_irr,
             u_tab, u_n, u_nr, u_off, r_off, u_lane, g_tab, g_start, g_units,
             Uc, KMC, Gr, ph_nnz, ph_col, ph_val, x_n, x_idx, Hx,
-            Sx, Hm, is_r, Hs, u_hs, p_first,
+            Sx, Hm, is_r, Hs, u_hs, p_first, u_np,
             c_fi, c_fv, c_ri, c_rv, c_k, c_c, c_one, c_open, c_input,
             Q, QD, QA, U, UD, UA, P, ITER, LIFT, GAP,
             want_open):
@@ -453,7 +453,6 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     res = np.empty(m)
     res_prev = np.empty(m)
     Qf = np.empty(m)
-    r0 = np.empty(w)
     rd0 = np.zeros(w)
     ra0 = np.zeros(w)
     rall = np.zeros(3 * w)  # [r, r', r''] under every input, one array: see _rail_forces
@@ -492,8 +491,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             bc[j] = c1 * q + c4 * qd + c5 * qa
             hist_b[j] = bm[j] + two_zw[j] * bc[j]
             q1[j] = q + dt * qd + 0.5 * dt * dt * qa  # predictor
-        for i in range(w):
-            r0[i] = R_irr[step, i]
+        r0 = R_irr[step]
         # rail velocity and acceleration at q = 0 (history and convection), where used
         if derivatives >= 1:
             _row_dots(p_n, p_idx, psi, bc, s1)
@@ -518,10 +516,11 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         # scales (max |P|, max |r|) taken here
         n_au = 0
         n_off = nU
+        rmax0 = 1e-9
         for e in range(nU):
             on = False
-            for i in range(r_off[e], r_off[e] + u_nr[e]):
-                if p_n[in_row[i] >> 2] > 0:
+            for p in range(p_first[e], p_first[e] + u_np[e]):
+                if p_n[p] > 0:
                     on = True
                     break
             if on:
@@ -530,17 +529,16 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             else:
                 n_off -= 1
                 au[n_off] = e
-        for i in range(w):
-            r[i] = r0[i]
-            rd[i] = rd0[i]
-            ra[i] = ra0[i]
-        off = au[n_au:]
-        _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, off, nU - n_au)
-        Pmax0, rmax0 = 1.0, 1e-9
-        for e in off:
-            for i in range(r_off[e], r_off[e] + u_nr[e]):
-                Pmax0 = max(Pmax0, abs(Pc[i]))
-                rmax0 = max(rmax0, abs(r[i]))
+                # (the rail motion of the units on the bridge is set by the iteration)
+                for i in range(r_off[e], r_off[e] + u_nr[e]):
+                    r[i] = r0[i]
+                    rmax0 = max(rmax0, abs(r0[i]))
+                    rd[i] = rd0[i]
+                    if derivatives >= 2:
+                        ra[i] = ra0[i]
+        _, Pmax0 = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au[n_au:],
+                                nU - n_au)
+        Pmax0 = max(Pmax0, 1.0)
 
         # -- the wheel-rail compatibility loop --------------------------------------------
         iters = 0
@@ -1158,7 +1156,8 @@ def _row_tables(arrays, system) -> dict:
     is_r = np.zeros(nW + sw)
     is_r[arrays["in_row"][arrays["in_row"] < nW]] = 1.0
     Hs = np.stack(entries) if entries else np.zeros((1, rmax, sw))
-    return dict(Hs=Hs, u_hs=u_hs, p_first=p_first, is_r=is_r)
+    return dict(Hs=Hs, u_hs=u_hs, p_first=p_first, u_np=np.array(spans, dtype=np.int64) // 4,
+                is_r=is_r)
 
 
 def _check_orders(arrays, orders):
@@ -1206,7 +1205,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
             arr["g_tab"], arr["g_start"], arr["g_units"],
             arr["Uc"], arr["KMC"], arr["Gr"], arr["ph_nnz"], arr["ph_col"], arr["ph_val"],
             arr["x_n"], arr["x_idx"], arr["Hx"], arr["Sx"], arr["Hm"], arr["is_r"], arr["Hs"],
-            arr["u_hs"], arr["p_first"],
+            arr["u_hs"], arr["p_first"], arr["u_np"],
             arr["c_fi"], arr["c_fv"], arr["c_ri"], arr["c_rv"], arr["c_k"], arr["c_c"],
             arr["c_one"], arr["c_open"], arr["c_input"],
             history.q, history.qd, history.qa, history.u, ud_ring, history.ua, history.P,
