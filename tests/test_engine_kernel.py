@@ -290,3 +290,29 @@ def test_lanes_follow_the_contact_changes(monkeypatch):
     for name, tol in (("u", 1e-8), ("P", 1e-6), ("gap", 1e-6)):
         x, y = getattr(a, name), getattr(b, name)
         assert np.abs(x - y).max() <= tol * np.abs(y).max(), name
+
+
+def test_row_forces_hold_for_one_model_at_two_speeds():
+    """After a step's first pass the kernel takes each unit's rail forces from the rows of its
+    points, through H_s = H_x times the map from the rows to its rail state; that map holds the
+    unit's speed (r'' = c0 r + 2 c1 v dr/dx + v^2 d2r/dx2 for the ETR500Y's wheelsets that
+    follow the rail).  Two trains of one model in opposite directions and at two speeds,
+    meeting on a double-track deck, share the model's step matrices but not H_s, and the
+    compiled run is the NumPy loop's."""
+    sc = scenario("etr500y-passenger-car")
+    data = sc.data
+    data["track"] = [{"name": "T1", "eccentricity_m": 2.0, "height_m": 1.0},
+                     {"name": "T2", "eccentricity_m": -2.0, "height_m": 1.0}]
+    data["train"] = [{"model": "etr500y-passenger-car", "track": "T1", "speed_kmh": 250.0},
+                     {"model": "etr500y-passenger-car", "track": "T2", "speed_kmh": 160.0,
+                      "direction": -1}]
+    sc = Scenario.from_dict(data)
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    arr = kernel.pack(system)
+    assert arr["u_tab"][0] == arr["u_tab"][1] and arr["u_hs"][0] != arr["u_hs"][1]
+    a, b = both(sc)
+    close(a, b)
+    # both trains were on the bridge: their wheels moved the deck, which moved them back
+    for unit in system.units:
+        assert np.ptp(a.P[:, unit.inputs], axis=0).max() > 0.0
+    np.testing.assert_array_equal(a.iterations, b.iterations)

@@ -591,9 +591,9 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # one evaluation of the coupling at q1 for the units on the bridge: rail motion
             # and rail forces P = P_h + H_r r + H_v r' + H_a r'' (eq. 2); the changes from the
             # previous iterate and the largest magnitudes are the convergence test's.  (The
-            # loop calls these leaves itself: a compiled helper that calls others pays an
-            # atomic reference count up and down for every array it is passed, which cost
-            # 8 % of the step.)
+            # loop calls these leaves itself: a compiled helper that calls others counts a
+            # reference up and down, atomically, for every array it is passed; in a profile
+            # of perf_ref NRT_incref/decref fell from 3.7 to 1.8 % of the samples.)
             if iters == 1:
                 _row_dots(p_n, p_idx, psi, q1, s0)
                 dr, rmax = _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0,
