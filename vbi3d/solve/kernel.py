@@ -1114,8 +1114,11 @@ def _row_tables(arrays, system) -> dict:
     where X maps the rows of the unit's points (row 4 p_first on, contiguous) to its rail
     state x (the rows' part of it: x = x_q0 + X s, eq. 3 and its rates as in
     :func:`_rail_motion`).  Units with the same table entry, the same rows relative to their
-    first and the same speeds share one H_s.  Also is_r: 1 for the rows of order 0 that an
-    input reads (the rows whose change is a change of rail displacement)."""
+    first and the same speeds share one H_s.  (The points of a unit are contiguous, as
+    _points makes them; a range that held another unit's rows would still give the right
+    forces: their columns in H_s are zero.)  Also is_r: 1 for the rows of order 0 that an
+    input reads (the rows whose change is a change of rail displacement), and u_np, the
+    number of points from p_first, by which the loop finds the units on the bridge."""
     c0, c1 = system.newmark.c[0], system.newmark.c[1]
     w = arrays["tables"].w
     nW = 4 * len(arrays["p_col"])
