@@ -154,17 +154,16 @@ def _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, ral
     the inputs of the units au[:n_au] (eq. 3 of system.py and its time derivatives, convective
     terms included), from the rows s0 of their points: input i's shape is row in_row[i], its
     first and second x-derivatives rows in_drow[i] and in_ddrow[i] (the always-zero entry
-    s0[4 nP] for an input whose rates nothing reads).  Returns the largest change of r and
-    its largest magnitude."""
+    s0[4 nP] for an input whose rates nothing reads).  Returns the largest |r| (the scale of
+    the convergence test's changes of r, from the step's first iterate)."""
     w = r0.shape[0]
-    dr, rmax = 0.0, 0.0
+    rmax = 0.0
     for k in range(n_au):
         e = au[k]
         o = r_off[e]
         for i in range(o, o + u_nr[e]):
             sv = s0[in_row[i]]
             v = sv + r0[i]
-            dr = max(dr, abs(v - rall[i]))
             rmax = max(rmax, abs(v))
             rall[i] = v
             if derivatives >= 1:
@@ -174,7 +173,7 @@ def _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0, ra0, ral
                 if derivatives >= 2:
                     rall[2 * w + i] = (c0 * sv + 2.0 * c1 * vx * sd + vx * vx * s0[in_ddrow[i]]
                                        + ra0[i])
-    return dr, rmax
+    return rmax
 
 
 @_njit
@@ -208,37 +207,16 @@ def _row_forces(ds, Hs, u_hs, p_first, Pc, au, n_au, u_nr, r_off):
 
 
 @_njit
-def _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r):
-    """:func:`_row_dots` of q1 into s0, keeping the change of every row in ds; returns the
-    largest change of a row of order 0 that an input reads (is_r: the rows whose change is a
-    change of rail displacement)."""
+def _row_changes(s_new, s0, ds, is_r):
+    """ds = s_new - s0 and s0 = s_new, over all rows (s_new from :func:`_row_dots`); returns
+    the largest change of a row of order 0 that an input reads (is_r: the rows whose change
+    is a change of rail displacement)."""
     dr = 0.0
-    for p in range(p_n.shape[0]):
-        t0 = 0.0
-        t1 = 0.0
-        t2 = 0.0
-        t3 = 0.0
-        for a in range(p_n[p]):
-            v = q1[p_idx[p, a]]
-            t0 += psi[p, a, 0] * v
-            t1 += psi[p, a, 1] * v
-            t2 += psi[p, a, 2] * v
-            t3 += psi[p, a, 3] * v
-        j = 4 * p
-        d0 = t0 - s0[j]
-        d1 = t1 - s0[j + 1]
-        d2 = t2 - s0[j + 2]
-        d3 = t3 - s0[j + 3]
-        dr = max(dr, abs(d0) * is_r[j], abs(d1) * is_r[j + 1], abs(d2) * is_r[j + 2],
-                 abs(d3) * is_r[j + 3])
-        s0[j] = t0
-        s0[j + 1] = t1
-        s0[j + 2] = t2
-        s0[j + 3] = t3
-        ds[j] = d0
-        ds[j + 1] = d1
-        ds[j + 2] = d2
-        ds[j + 3] = d3
+    for j in range(s_new.shape[0]):
+        d = s_new[j] - s0[j]
+        dr = max(dr, abs(d) * is_r[j])
+        ds[j] = d
+        s0[j] = s_new[j]
     return dr
 
 
@@ -262,9 +240,9 @@ def _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off):
 @_njit
 def _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au):
     """P = P_h + H_x x for the units au[:n_au] at the rail motion in rall, one product per
-    unit over its rail state x (see :func:`_rail_state`).  Pc is overwritten; returned are the
-    largest change of P from what Pc held and the largest |P| (the convergence test's)."""
-    dP, Pmax = 0.0, 0.0
+    unit over its rail state x (see :func:`_rail_state`), into Pc; returns the largest |P|
+    (for the units off the bridge, their share of the convergence test's scale)."""
+    Pmax = 0.0
     for k in range(n_au):
         e = au[k]
         t, o, nr = u_tab[e], r_off[e], u_nr[e]
@@ -276,10 +254,9 @@ def _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
             for b in range(xb.shape[0]):
                 acc += He[a, b] * xb[b]
             v = Ph[o + a] + acc
-            dP = max(dP, abs(v - Pc[o + a]))
             Pmax = max(Pmax, abs(v))
             Pc[o + a] = v
-    return dP, Pmax
+    return Pmax
 
 
 @_njit
@@ -443,6 +420,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
     # row values; entry nW stays zero (the derivative rows of inputs whose rates nothing reads)
     s0 = np.zeros(nW + Hs.shape[2])  # (the tail: the padded columns of _row_forces read it)
     ds = np.zeros(nW + Hs.shape[2])
+    s_new = np.zeros(nW)  # (a later pass's rows, before their change is taken)
     s1 = np.zeros(nW + 1)
     Prow = np.zeros(nW)
     au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
@@ -536,7 +514,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
                     rd[i] = rd0[i]
                     if derivatives >= 2:
                         ra[i] = ra0[i]
-        _, Pmax0 = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au[n_au:],
+        Pmax0 = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au[n_au:],
                                 nU - n_au)
         Pmax0 = max(Pmax0, 1.0)
 
@@ -586,6 +564,7 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
         changes[0], changes[1] = 0.0, 0.0  # the last contraction ratio and change
         fresh = False  # Pc and the rows s0 belong to the accepted q1
         r_scale = 1e-9
+        dP, Pmax, dr = 0.0, 1.0, 0.0  # (the changes the test reads, from the second pass on)
         while not converged:
             iters += 1
             # one evaluation of the coupling at q1 for the units on the bridge: rail motion
@@ -595,14 +574,15 @@ def _kernel(start, stop, c, direct, tol, max_iter, feedback, derivatives,
             # reference up and down, atomically, for every array it is passed; in a profile
             # of perf_ref NRT_incref/decref fell from 3.7 to 1.8 % of the samples.)
             if iters == 1:
+                # (no previous iterate: nothing of it is tested but r's scale)
                 _row_dots(p_n, p_idx, psi, q1, s0)
-                dr, rmax = _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0,
-                                        ra0, rall, derivatives, au, n_au, u_nr, r_off)
-                dP, Pmax = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc,
-                                        au, n_au)
+                rmax = _rail_motion(s0, in_row, in_drow, in_ddrow, in_vx, c0, c1, r0, rd0,
+                                    ra0, rall, derivatives, au, n_au, u_nr, r_off)
+                _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc, au, n_au)
                 r_scale = max(rmax, rmax0)  # (the test's scale of r: the first iterate's)
             else:  # the later passes in the points' rows
-                dr = _row_changes(p_n, p_idx, psi, q1, s0, ds, is_r)
+                _row_dots(p_n, p_idx, psi, q1, s_new)
+                dr = _row_changes(s_new, s0, ds, is_r)
                 dP, Pmax = _row_forces(ds, Hs, u_hs, p_first, Pc, au, n_au, u_nr, r_off)
             if not feedback:  # moving loads: the forces do not depend on the bridge
                 _modal_forces(p_n, p_idx, psi, in_row, Pc, Prow, Qf, au, n_au, u_nr, r_off)
