@@ -64,6 +64,13 @@ def register(sub) -> None:
     p.add_argument("--end-rotation-limit", type=float, default=None,
                    help="deck end rotation limit [rad] (EN 1991-2 6.5.4): evaluates the "
                         "end rotation under LM71 x Phi")
+    p.add_argument("--lateral-load", type=float, default=None, metavar="N_PER_M",
+                   help="uniform horizontal load along the deck [N/m] (wind on deck and train, "
+                        "centrifugal force) added to the nosing force of EN 1991-2 6.5.2 for "
+                        "the horizontal deformation (EN 1990 A2.4.4.2.4); default: nosing only")
+    p.add_argument("--horizontal-decks", choices=("single", "multi"), default="single",
+                   help="radius limit of EN 1990 Table A2.8 for a single deck (default) or a "
+                        "multi-deck bridge")
     p.set_defaults(func=_check)
 
 
@@ -85,6 +92,9 @@ def _check(args) -> int:
     if not 0 < args.flange_angle_deg < 90:
         raise InputError("--flange-angle-deg", "", "expected an angle between 0 and 90 deg, "
                          f"got {args.flange_angle_deg}")
+    if args.lateral_load is not None and not 0 <= args.lateral_load < float("inf"):
+        raise InputError("--lateral-load", "", "expected a line load >= 0 [N/m], got "
+                         f"{args.lateral_load}")
     members = None
     if args.members_m:
         try:
@@ -100,7 +110,9 @@ def _check(args) -> int:
                          acceleration_method=args.acceleration_method, members_m=members,
                          alpha=args.alpha, maintenance=args.maintenance,
                          l_over_delta=args.l_over_delta,
-                         end_rotation_limit=args.end_rotation_limit)
+                         end_rotation_limit=args.end_rotation_limit,
+                         lateral_load_N_per_m=args.lateral_load,
+                         horizontal_decks=args.horizontal_decks)
     if args.json:
         print(json.dumps(table.to_dict(), indent=1))
     else:

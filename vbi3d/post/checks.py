@@ -193,7 +193,9 @@ def check_result(result, *, track_type: str = "ballasted", comfort_level: str = 
                  window_m: float | None = None, twist_gauge: float = 1.435,
                  acceleration_method: str = "modes", members_m=None, alpha: float = 1.0,
                  maintenance: str = "standard", l_over_delta: float | None = None,
-                 end_rotation_limit: float | None = None) -> CheckTable:
+                 end_rotation_limit: float | None = None,
+                 lateral_load_N_per_m: float | None = None,
+                 horizontal_decks: str = "single") -> CheckTable:
     """Run every check; those the results file cannot evaluate are listed with the reason.
 
     ``window_m``: sliding mean over that length of track [m] for Y/Q, dQ/Q0 and sum Y
@@ -204,6 +206,10 @@ def check_result(result, *, track_type: str = "ballasted", comfort_level: str = 
     scenario's spans.  ``alpha`` (classified vertical load) and ``maintenance`` ("standard":
     Phi_3, "careful": Phi_2) set the LM71 x Phi x alpha load case.  ``l_over_delta``: L/delta
     read from EN 1990 Figure A2.3; ``end_rotation_limit`` [rad]: EN 1991-2 6.5.4.
+    ``lateral_load_N_per_m`` [N/m]: a uniform horizontal load along the deck (wind, centrifugal
+    force) added to the nosing force of the horizontal deformation (EN 1990 A2.4.4.2.4);
+    ``horizontal_decks``: its radius limit for a "single" deck (default) or a "multi"-deck
+    bridge (Table A2.8).
     """
     made = dict(result.provenance)
     table = CheckTable(run_finished=result.status in ("finished", ""),
@@ -240,7 +246,9 @@ def check_result(result, *, track_type: str = "ballasted", comfort_level: str = 
          on_deck(d.end_rotation, limit=end_rotation_limit, **lm)),
         ("first lateral frequency f_h0", on_deck(d.lateral_frequency)),
         ("dynamic effect vs LM71 x Phi", on_deck(d.dynamic_factor, maintenance=maintenance)),
-        ("horizontal deformation of the deck", on_deck(d.lateral_deformation)),
+        ("horizontal deformation of the deck",
+         on_deck(d.lateral_deformation, speed_kmh=speed_kmh, alpha=alpha,
+                 lateral_load_N_per_m=lateral_load_N_per_m, decks=horizontal_decks)),
         ("car-body vertical acceleration b_v",
          lambda: car_body_acceleration(result, level=comfort_level)),
         ("comfort deflection delta (LM71 x Phi)",
@@ -264,7 +272,8 @@ def check_result(result, *, track_type: str = "ballasted", comfort_level: str = 
     )
     for name, job in jobs:
         try:
-            table.rows.append(job())
+            rows = job()  # one row, or a list (the horizontal rotation and radius)
+            table.rows.extend(rows if isinstance(rows, list) else [rows])
         except NotEvaluated as exc:
             table.skipped.append((name, str(exc)))
     return table

@@ -6,7 +6,9 @@ Every check evaluates the modal solution over the whole deck (:mod:`vbi3d.post.d
 * the clause's static load case LM71 x Phi x alpha (EN 1991-2 6.3.2, 6.4.5.2), solved with the
   same modes quasi-statically (q_j = Q_j / omega_j^2) on the worst arrangement along the
   track's influence line: the four 250 kN axles at 1.6 m at every position, the 80 kN/m where
-  it increases the effect, not within 0.8 m of the outer axles.
+  it increases the effect, not within 0.8 m of the outer axles;
+* the horizontal deformation's nosing force (EN 1991-2 6.5.2), and a line load when given,
+  solved in the same way with the lateral shapes.
 
 Limits, sources and which values were not verified against the standards' text:
 ``docs/checks.md``.
@@ -33,7 +35,11 @@ __all__ = [
     "deck_twist",
     "dynamic_factor_phi",
     "end_rotation",
+    "horizontal_limits",
+    "HORIZONTAL_LIMITS",
+    "NOSING_FORCE_N",
     "lateral_deformation",
+    "lateral_static",
     "lateral_frequency",
     "lm71_extreme",
     "lm71_midspan_deflections",
@@ -456,24 +462,197 @@ def lateral_frequency(result, deck: Deck, *, limit: float = 1.2) -> CheckRow:
                     source="EN 1990 A2.4.4.2.4", note=note, bound="lower")
 
 
-def lateral_deformation(result, deck: Deck) -> CheckRow:
-    """Horizontal rotation and change of radius (EN 1990 A2.4.4.2.4, Table A2.8): their
-    load combination (LM71 with wind, nosing, centrifugal forces and temperature) is not in the
-    model, so the check is not evaluated; the reason gives the run's own lateral deflection."""
-    q = _modal(result, "q")
+#: EN 1991-2 6.5.2: characteristic nosing force Q_sk [N] (x alpha), horizontal at the top of
+#: the rail, perpendicular to the track
+NOSING_FORCE_N = 100e3
+#: EN 1990 A2.4.4.2.4, Table A2.8 by speed: (upper speed [km/h], max horizontal rotation alpha
+#: [rad], min radius r [m] of a single deck, of a multi-deck bridge)
+HORIZONTAL_LIMITS = ((120.0, 0.0035, 1700.0, 3500.0), (200.0, 0.0020, 6000.0, 9500.0),
+                     (math.inf, 0.0015, 14000.0, 17500.0))
+
+
+def horizontal_limits(speed_kmh: float, decks: str = "single") -> tuple[float, float]:
+    """EN 1990 Table A2.8 for a speed [km/h]: (max horizontal rotation [rad], min radius [m])
+    of a ``"single"`` deck or a ``"multi"``-deck bridge."""
+    if decks not in ("single", "multi"):
+        raise ValueError(f"decks must be 'single' or 'multi', got {decks!r}")
+    for v, a, r1, r2 in HORIZONTAL_LIMITS:
+        if speed_kmh <= v:
+            return a, (r1 if decks == "single" else r2)
+    return HORIZONTAL_LIMITS[-1][1], HORIZONTAL_LIMITS[-1][3 if decks == "multi" else 2]
+
+
+def _lateral_in(result, deck: Deck) -> None:
+    """Raise NotEvaluated where the lateral deformation cannot be seen."""
+    if str(result.attrs.get("dimension", "3d")) == "2d":
+        raise NotEvaluated("a 2D run: the lateral modes are not in the model")
+    if not any(np.any(t.line.coef["y"]) or (t.height and np.any(t.line.coef["rx"]))
+               for t in deck.tracks.values()):
+        raise NotEvaluated("the modes of the run move no track laterally (y is zero along "
+                           "every track)")
+
+
+def _trapezoid(x: np.ndarray) -> np.ndarray:
+    w = np.zeros_like(x)
+    d = np.diff(x)
+    w[:-1] += 0.5 * d
+    w[1:] += 0.5 * d
+    return w
+
+
+def lateral_static(deck: Deck, x, *, track=None, point_N: float = 0.0,
+                   at_m: float | None = None, line_N_per_m: float = 0.0,
+                   derivative: int = 0, h: float = 0.1) -> np.ndarray:
+    """Static lateral displacement [m] (``derivative=1``: plan slope [rad]) at rail level of
+    ``track`` (default the first) at x [m], from every mode of the deck (q_j = Q_j / omega_j^2),
+    under a horizontal force ``point_N`` [N] at ``at_m`` [m] and a uniform ``line_N_per_m``
+    [N/m] over the whole deck, both at the rail level of the same track, along +y."""
+    tr = deck.tracks[track] if track is not None else next(iter(deck.tracks.values()))
+    forces = np.zeros(deck.frequencies.size)
+    if point_N:
+        forces += point_N * tr.shapes(np.array([float(at_m)]), "y")[:, 0]
+    if line_N_per_m:
+        xl = grid(*deck.x_range, h)
+        forces += line_N_per_m * (tr.shapes(xl, "y") @ _trapezoid(xl))
+    return (forces / deck.omega2) @ tr.shapes(np.atleast_1d(np.asarray(x, float)), "y",
+                                              derivative)
+
+
+def _lateral_effect(deck: Deck, effect: np.ndarray, loaded, h: float) -> tuple:
+    """Per effect (rows of ``effect.T``, per unit lateral modal coordinate): the largest |effect|
+    of a unit horizontal force on track ``loaded`` anywhere on the deck, and the effect of a
+    unit uniform horizontal load over the whole deck; kept for the next call (see _STATIC)."""
+    import hashlib
+
+    effect = np.ascontiguousarray(effect, float)
+    key = (_deck_key(deck), "lateral", loaded.name, effect.shape,
+           hashlib.sha1(effect.tobytes()).hexdigest(), float(h))
+    hit = _STATIC.get(key)
+    if hit is None:
+        xl = grid(*deck.x_range, h)
+        infl = (effect.T / deck.omega2) @ loaded.shapes(xl, "y")
+        if len(_STATIC) > 512:
+            _STATIC.clear()
+        hit = _STATIC[key] = (np.abs(infl).max(axis=1), infl @ _trapezoid(xl))
+    return tuple(np.array(a, copy=True) for a in hit)
+
+
+def _member_ends(deck: Deck) -> list:
+    """Where the plan angle is checked: (x [m], member before or None, member after or None);
+    at a joint of two members, the change of angle between the two decks."""
+    ms = sorted(deck.members, key=lambda m: m.x0)
+    out = [(ms[0].x0, None, ms[0])]
+    for a, b in zip(ms[:-1], ms[1:], strict=True):
+        if abs(b.x0 - a.x1) <= 1e-6 * max(a.length, b.length):
+            out.append((a.x1, a, b))
+        else:
+            out += [(a.x1, a, None), (b.x0, None, b)]
+    out.append((ms[-1].x1, ms[-1], None))
+    return out
+
+
+def _slope_shapes(tr, x: float, before, after) -> np.ndarray:
+    """Plan angle after the point less the angle before it (modes,): one deck's end angle at
+    an abutment, the change of angle between two decks at a joint."""
+    s = np.zeros(tr.line.coef["y"].shape[0])
+    if after is not None:
+        s += tr.shapes(np.array([x + 1e-9 * after.length]), "y", 1)[:, 0]
+    if before is not None:
+        s -= tr.shapes(np.array([x - 1e-9 * before.length]), "y", 1)[:, 0]
+    return s
+
+
+def lateral_deformation(result, deck: Deck, *, speed_kmh: float | None = None,
+                        alpha: float = 1.0, lateral_load_N_per_m: float | None = None,
+                        decks: str = "single", h: float = 0.1, step: float = 0.25) -> list:
+    """Horizontal rotation and radius of the deck (EN 1990 A2.4.4.2.4, Table A2.8), static.
+
+    Load: the nosing force Q_sk = 100 kN x ``alpha`` of EN 1991-2 6.5.2, horizontal at the top
+    of the rail, perpendicular to the track, at the most unfavourable position along the deck,
+    one track loaded at a time, plus (when given) a uniform horizontal ``lateral_load_N_per_m``
+    [N/m] over the whole deck along the same track, in the same direction (wind on the deck and
+    train, centrifugal force: the user's sum).  The response is static, from every mode of the
+    run (q_j = Q_j / omega_j^2), at rail level of every track:
+
+    * alpha [rad]: the plan angle of the track at each deck end, and at a joint of two members
+      the change of angle between the two decks;
+    * r = L^2 / (8 delta_h) [m], delta_h the largest horizontal deflection of a member from the
+      chord between its ends, L the member's length; limit for a ``decks = "single"`` deck or a
+      ``"multi"``-deck bridge.
+
+    Returns two rows (rotation: upper bound; radius: lower bound).  Wind, centrifugal force and
+    temperature are not included unless given as the line load.
+    """
+    _lateral_in(result, deck)
+    if lateral_load_N_per_m is not None and not 0 <= lateral_load_N_per_m < math.inf:
+        raise ValueError(f"lateral_load_N_per_m must be >= 0 [N/m], got {lateral_load_N_per_m}")
+    qn = NOSING_FORCE_N * alpha
+    ql = float(lateral_load_N_per_m or 0.0)
+    radius, rot = None, None
+    for tr in deck.tracks.values():
+        for m in deck.members:
+            x = _member_points(m, step)
+            ph = tr.shapes(x, "y")
+            t = (x - m.x0) / m.length
+            chord = np.outer(ph[:, 0], 1 - t) + np.outer(ph[:, -1], t)
+            for loaded in deck.tracks.values():
+                worst, line = _lateral_effect(deck, ph - chord, loaded, h)
+                d = qn * worst + abs(ql * line)
+                j = int(np.argmax(d))
+                r = m.length ** 2 / (8 * d[j]) if d[j] > 0 else math.inf
+                if radius is None or r < radius[0]:
+                    radius = (r, float(d[j]), tr.name, float(x[j]), m, loaded.name)
+        for x, before, after in _member_ends(deck):
+            s = _slope_shapes(tr, x, before, after)[:, None]
+            for loaded in deck.tracks.values():
+                worst, line = _lateral_effect(deck, s, loaded, h)
+                a = float(qn * worst[0] + abs(ql * line[0]))
+                where = (f"joint of {before.name} and {after.name}" if before and after else
+                         f"end of {(before or after).name}")
+                if rot is None or a > rot[0]:
+                    rot = (a, tr.name, x, where, loaded.name)
+    v = train_speed_kmh(result) if speed_kmh is None else speed_kmh
+    vtxt = "speed unknown: V > 200 km/h assumed" if v is None else f"V = {v:g} km/h"
+    a_lim, r_lim = horizontal_limits(math.inf if v is None else v, decks)
+    loads = (f"nosing force {qn / 1e3:g} kN (EN 1991-2 6.5.2, {NOSING_FORCE_N / 1e3:g} kN x "
+             f"alpha = {alpha:g}) at the worst position")
+    loads += (f" + a uniform {ql / 1e3:g} kN/m over the deck (given)" if ql else "")
+    common = (f"static, from the {deck.frequencies.size} modes of the run (q = Q/omega^2); "
+              f"loads: {loads}, one track loaded at a time, at rail level; wind, centrifugal "
+              "force and temperature are not included"
+              + (" except as the given line load" if ql else "") + "; " + _run_lateral(result,
+                                                                                       deck))
+    src = f"EN 1990 A2.4.4.2.4, Table A2.8, {vtxt}"
+    a, track, x, where, loaded = rot
+    r, d, rtrack, rx, m, rloaded = radius
+    return [
+        make_row("deck horizontal rotation", a, a_lim, "rad",
+                 where=f"track {track}, x = {x:.2f} m ({where}); load on track {loaded}",
+                 source=src, note="plan angle of the track at each deck end, change of angle "
+                                  "between the decks at a joint; " + common),
+        make_row("deck horizontal radius", r, r_lim, "m",
+                 where=f"track {rtrack}, {m.name}, delta_h = {1e3 * d:.3g} mm at x = "
+                       f"{rx:.2f} m; load on track {rloaded}",
+                 source=f"{src}, {'single deck' if decks == 'single' else 'multi-deck bridge'}",
+                 note="r = L^2/(8 delta_h), delta_h from the chord of the member; " + common,
+                 bound="lower"),
+    ]
+
+
+def _run_lateral(result, deck: Deck) -> str:
+    """The run's own largest lateral deflection along the tracks, for comparison."""
+    q = result.data.get("bridge", {}).get("modal", {}).get("q")
+    if q is None or not np.size(q):
+        return "the run's lateral deflection is not in the file"
+    q = np.asarray(q, float)
     best = None
     for m in deck.members:
         x = _member_points(m, 0.5)
         for tr in deck.tracks.values():
-            d = np.abs(q @ tr.shapes(x, "y")).max(initial=0.0)
+            d = float(np.abs(q @ tr.shapes(x, "y")).max(initial=0.0))
             best = (d, m, tr.name) if best is None or d > best[0] else best
     d, m, tr = best
-    r = m.length ** 2 / (8 * d) if d > 0 else math.inf
-    raise NotEvaluated(
-        "EN 1990 A2.4.4.2.4 asks for the horizontal deflection under LM71 with wind, nosing "
-        "force, centrifugal force and temperature, which the model does not hold; the run's own "
-        f"largest lateral deflection is {1e3 * d:.3g} mm (track {tr}, {m.name}; r = L^2/(8 "
-        f"delta_h) = {r:.4g} m)")
+    return f"the run's own largest lateral deflection: {1e3 * d:.3g} mm (track {tr}, {m.name})"
 
 
 # -- dynamic factor ---------------------------------------------------------------------------
