@@ -2,7 +2,9 @@
 
 Whole runs scatter by up to 2x on a shared machine; this compares the kernel in the tree with
 another version of kernel.py (e.g. ``git show REV:vbi3d/solve/kernel.py > /tmp/kernel_rev.py``)
-on the same coupled system:
+on the same coupled system.  The other file is loaded as a module of its own: a kernel.py
+that held the whole loop (before the loop moved to ``vbi3d/solve/compiled/``) is compared as
+it was; a later kernel.py, which imports the loop from the package, is the tree's own loop.
 
 * each kernel runs the problem once, and every call of its time loop (one chunk of steps) is
   recorded with its arguments;
@@ -60,29 +62,39 @@ def _system(args):
     return build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
 
 
+def _ring(real, args):
+    """The vehicles' velocity ring among a chunk's arguments: the argument ``UD`` of an older
+    kernel, or the field ``UD`` of the history structure it is passed in now."""
+    names = real.py_func.__code__.co_varnames[:real.py_func.__code__.co_argcount]
+    if "UD" in names:
+        return args[names.index("UD")]
+    return next(a.UD for a in args if "UD" in getattr(a, "_fields", ()))
+
+
 def _record(mod, system):
     """Run the problem with kernel module mod; return its chunk calls (args, velocity ring)."""
     from vbi3d.solve import engine
 
-    real, calls = mod._kernel, []
-    ud = real.py_func.__code__.co_varnames.index("UD")  # the vehicles' velocity ring
+    # the module whose run_compiled calls the loop (the kernel file itself, or its driver)
+    home = sys.modules[mod.run_compiled.__module__]
+    real, calls = home._kernel, []
 
     def recording(*args):
-        ring = args[ud].copy()  # as the chunk found it
+        ring = _ring(real, args).copy()  # as the chunk found it
         out = real(*args)
         if out[0] != mod.FINISHED:
             raise SystemExit("chunk_min: a chunk ended on a contact change or a failure; "
                              "only runs without one can be replayed")
-        calls.append((args, ring, ud))
+        calls.append((args, ring))
         return out
 
-    mod._kernel = recording
+    home._kernel = recording
     history = engine._start(system)
     history.r = np.zeros_like(history.P)  # (older kernels also kept r)
     try:
         mod.run_compiled(system, history)
     finally:
-        mod._kernel = real
+        home._kernel = real
     return real, calls
 
 
@@ -107,8 +119,8 @@ def main() -> None:
         best = dict.fromkeys(kernels, float("inf"))
         for _ in range(args.repeats):
             for name, (real, calls) in kernels.items():
-                chunk_args, ring, ud = calls[i]
-                chunk_args[ud][:] = ring
+                chunk_args, ring = calls[i]
+                _ring(real, chunk_args)[:] = ring
                 t0 = time.perf_counter()
                 real(*chunk_args)
                 best[name] = min(best[name], time.perf_counter() - t0)

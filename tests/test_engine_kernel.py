@@ -1,4 +1,4 @@
-"""The compiled loop (kernel.py) against the reference NumPy loop (engine.py), and hunting.
+"""The compiled loop (kernel.py, its modules in compiled/) against the reference NumPy loop (engine.py), and hunting.
 
 The two implement the same algorithm; on the same problem they must agree to round-off amplified
 by the iteration tolerance (1e-8): relative 1e-6 on displacements and forces, 1e-5 on
@@ -13,6 +13,7 @@ import pytest
 
 from vbi3d.scenario import Scenario
 from vbi3d.solve import kernel
+from vbi3d.solve.compiled import pack as packing
 from vbi3d.solve.engine import integrate
 from vbi3d.solve.system import build_system
 from vbi3d.vehicle.train import Train
@@ -243,14 +244,14 @@ def test_points_hold_at_most_four_rows():
 
 def test_lanes_give_the_per_unit_results(monkeypatch):
     """A table entry with LANES_MIN or more units has its dense products done side by side, as
-    matrix products (kernel._lane_histories, _lane_update): the same numbers as one small
+    matrix products (compiled.vehicles._lane_histories, _lane_update): the same numbers as one small
     product per unit, to round-off (the sums run in another order), and the same iterations."""
     sc = scenario("ktx-power-car")
-    units = sc.runs[0].train.units * kernel.LANES_MIN
+    units = sc.runs[0].train.units * packing.LANES_MIN
     runs = [dataclasses.replace(sc.runs[0], train=Train("t", units))]
     out = []
-    for lanes_min in (kernel.LANES_MIN, 10**9):
-        monkeypatch.setattr(kernel, "LANES_MIN", lanes_min)
+    for lanes_min in (packing.LANES_MIN, 10**9):
+        monkeypatch.setattr(packing, "LANES_MIN", lanes_min)
         system = build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
         groups = kernel.pack(system)["g_start"]
         assert list(groups) == ([0, len(units)] if lanes_min < 10**9 else [0])
@@ -279,11 +280,11 @@ def test_lanes_follow_the_contact_changes(monkeypatch):
     data["train"][0]["speed_kmh"] = 150.0
     data["train"][0]["parameters"] = {"contact_model": "linear"}
     sc = Scenario.from_dict(data)
-    units = sc.runs[0].train.units * (kernel.LANES_MIN + 4)
+    units = sc.runs[0].train.units * (packing.LANES_MIN + 4)
     runs = [dataclasses.replace(sc.runs[0], train=Train("t", units))]
     out = []
-    for lanes_min in (kernel.LANES_MIN, 10**9):
-        monkeypatch.setattr(kernel, "LANES_MIN", lanes_min)
+    for lanes_min in (packing.LANES_MIN, 10**9):
+        monkeypatch.setattr(packing, "LANES_MIN", lanes_min)
         system = build_system(sc.bridge, list(sc.tracks), runs, sc.analysis)
         n = 200
         system.time, system.x = system.time[:n], system.x[:n]

@@ -36,3 +36,21 @@ def test_an_unwritable_cache_is_left_alone(tmp_path, monkeypatch):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     assert not jit_cache.drop_stale_entries(str(blocker / "cache"))
+
+
+def test_the_loop_modules_are_stamped_together(tmp_path, monkeypatch):
+    """Every module of solve/compiled/ (the step loop compiles its siblings' helpers into
+    itself) is among the stamped sources, and a folder of their cache entries (numba keeps
+    one per source folder) is cleared by its stamp as solve/'s is."""
+    here = jit_cache._HERE
+    compiled = sorted(p.stem for p in (here / "compiled").glob("*.py") if p.stem != "__init__")
+    assert {"loop", "rows", "rails", "vehicles", "corrections"} <= set(compiled)
+    assert {f"compiled/{m}" for m in compiled} <= set(jit_cache.MODULES)
+    assert all((here / f"{m}.py").is_file() for m in jit_cache.MODULES)
+    monkeypatch.setattr(jit_cache, "_DONE", [])
+    names = ["loop._kernel-50.py311.nbi", "rows._shapes-20.py311.1.nbc",
+             "vehicles._unit_histories-30.py311.nbi", "other_module.f-10.py311.nbi"]
+    for n in names:
+        (tmp_path / n).write_bytes(b"x")
+    assert jit_cache.drop_stale_entries(str(tmp_path))
+    assert [p.name for p in tmp_path.glob("*.nb*")] == ["other_module.f-10.py311.nbi"]

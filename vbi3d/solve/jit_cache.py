@@ -1,11 +1,13 @@
 """Numba's on-disk cache of the compiled loops, kept in step with their sources.
 
-Numba checks a cached function against the file that defines it only: ``kernel._kernel``
-compiles the contact law of ``contact_law.py`` into itself, so after an edit of that file alone
-its cached copy would go on running the old law.  The loops' modules are therefore stamped
-together: when the text of any of them differs from the stamp in the cache directory, the
-cache entries of all of them are removed before anything loads, and the next run compiles
-afresh (as after an install or an upgrade).
+Numba checks a cached function against the file that defines it only: the step loop
+``compiled/loop.py`` compiles into itself the helpers of its sibling modules in
+``compiled/`` and the contact law of ``contact_law.py``, so after an edit of one of those
+files alone its cached copy would go on running the old code.  The loops' modules are
+therefore stamped together: when the text of any of them differs from the stamp in a cache
+directory, the cache entries of all of them there are removed before anything loads, and the
+next run compiles afresh (as after an install or an upgrade).  Numba keeps one cache
+directory per source folder (``solve/`` and ``solve/compiled/``): each has its own stamp.
 """
 
 from __future__ import annotations
@@ -15,26 +17,32 @@ from pathlib import Path
 
 __all__ = ["drop_stale_entries", "MODULES"]
 
-MODULES = ("kernel", "track_kernel", "contact_law")
-"""The modules (in vbi3d/solve/) whose compiled functions call one another."""
+_HERE = Path(__file__).resolve().parent
+
+MODULES = ("kernel", "track_kernel", "contact_law") + tuple(
+    f"compiled/{p.stem}" for p in sorted((_HERE / "compiled").glob("*.py"))
+    if p.stem != "__init__")
+"""The modules (paths in vbi3d/solve/, no suffix) whose compiled functions call one another:
+every module of ``compiled/`` is one."""
+
+_NAMES = {m.rpartition("/")[2] for m in MODULES}  # numba names a cache entry by file stem
 
 _STAMP = "vbi3d-loops.sha256"
 _DONE: list[str] = []
 
 
 def _sources_digest() -> str:
-    here = Path(__file__).resolve().parent
     h = hashlib.sha256()
     for name in MODULES:
         h.update(name.encode())
-        h.update((here / f"{name}.py").read_bytes())
+        h.update((_HERE / f"{name}.py").read_bytes())
     return h.hexdigest()
 
 
 def drop_stale_entries(cache_path: str) -> bool:
-    """Remove the loops' cache entries in ``cache_path`` (numba's cache directory of this
-    package) when their sources changed since they were cached; True when some were removed.
-    Once per process; any failure (a read-only or vanished directory) leaves the cache as it
+    """Remove the loops' cache entries in ``cache_path`` (numba's cache directory of
+    ``solve/`` or of ``solve/compiled/``) when their sources changed since they were cached;
+    True when some were removed.  Once per process; any failure (a read-only or vanished directory) leaves the cache as it
     is: numba then compiles or loads as it would have."""
     if cache_path in _DONE:
         return False
@@ -48,7 +56,7 @@ def drop_stale_entries(cache_path: str) -> bool:
         removed = False
         if folder.is_dir():
             for f in folder.iterdir():
-                if f.suffix in (".nbi", ".nbc") and f.name.split(".")[0] in MODULES:
+                if f.suffix in (".nbi", ".nbc") and f.name.split(".")[0] in _NAMES:
                     f.unlink(missing_ok=True)
                     removed = True
         folder.mkdir(parents=True, exist_ok=True)
