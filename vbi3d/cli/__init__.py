@@ -24,6 +24,7 @@ from vbi3d.cli import (
     check,
     compare,
     export,
+    hslm,
     models,
     modes,
     plot,
@@ -42,7 +43,7 @@ REPORT = ("this is a bug in vbi3d, not in the input: please report it on the vbi
           "tracker with the command and the output of the same command with --debug")
 
 # The commands, in the order --help lists them.
-COMMANDS = (run, modes, models, track, tracks, sweep, check, plot, compare, report, view, export)
+COMMANDS = (run, modes, models, track, tracks, sweep, hslm, check, plot, compare, report, view, export)
 
 
 def build_parser() -> argparse.ArgumentParser:
