@@ -201,7 +201,7 @@ def hslm_study(scenario, speeds_kmh, folder, *, trains=TRAINS, track_type: str =
             envelopes[train] = _read_envelope(folder / train)
         computed[train] = count[0]
     env = envelope_over_trains(envelopes)
-    table = _checks(env, trains, track_type, _dynamic_limit(first))
+    table = _checks(env, trains, track_type, _dynamic_limit(first), _acceleration_reason(first))
     for train, msg in errors.items():
         table.notes.append(f"HSLM-{train}: {msg}")
     summary = _summary(env, trains, track_type, table)
@@ -269,13 +269,39 @@ def _dynamic_limit(sc):
     return None if sc is None else limit(sc)
 
 
+def _acceleration_reason(sc) -> str:
+    """Why the deck acceleration of this scenario's deck is not evaluated, in the words of
+    :func:`vbi3d.post.deck.deck_acceleration` (asked with zero accelerations: its reasons are
+    about the modes, not the run), or "" when it would be evaluated or the deck is unknown."""
+    from types import SimpleNamespace
+
+    from vbi3d.post.deck import deck_acceleration
+    from vbi3d.post.deck_model import deck_of_scenario
+    from vbi3d.post.verdict import NotEvaluated
+
+    if sc is None:
+        return ""
+    try:
+        deck = deck_of_scenario(sc)
+        qa = np.zeros((2, deck.frequencies.size))
+        still = SimpleNamespace(data={"bridge": {"modal": {"qa": qa}}}, time=np.array([0, 1e-3]),
+                                attrs={"dt_s": 1e-3, "dimension": sc.analysis.dimension})
+        deck_acceleration(still, deck)
+    except NotEvaluated as exc:
+        return str(exc)
+    except Exception:  # a deck the deck model cannot describe: the general reason only
+        return ""
+    return ""
+
+
 def _peak(env: Envelope, col: str):
     y = np.asarray(env[col], float)
     i = int(np.nanargmax(y))
     return float(y[i]), str(env[f"{col}.train"][i]), float(env["speed_kmh"][i])
 
 
-def _checks(env: Envelope, trains, track_type: str, dynamic_limit) -> CheckTable:
+def _checks(env: Envelope, trains, track_type: str, dynamic_limit,
+            acceleration_reason: str = "") -> CheckTable:
     from vbi3d.post.deck import DECK_ACCELERATION_LIMITS
 
     missing = ([str(m) for m in env["trains_missing"] if str(m)] if len(env) else ["all"])
@@ -300,7 +326,7 @@ def _checks(env: Envelope, trains, track_type: str, dynamic_limit) -> CheckTable
             source=f"EN 1990 A2.4.4.2.1, {track_type} track; HSLM-A, EN 1991-2 6.4.6.1.1",
             note=f"the largest of 'vbi3d check' over {len(trains)} trains and {len(env)} speeds"))
     else:
-        table.skipped.append((name, why))
+        table.skipped.append((name, acceleration_reason or why))
     name = "dynamic effect vs LM71 x Phi, HSLM-A"
     if not column(DYNAMIC):
         table.skipped.append((name, why))
