@@ -37,7 +37,7 @@ _COMPILED = []  # the compiled functions, for compiled_ready()
 
 def compiled_ready() -> bool:
     """Whether the compiled functions are loaded in this process or current in numba's cache
-    on disk (next to this file, or in the user's cache directory where that is read-only):
+    on disk (next to their sources, or in the user's cache directory where that is read-only):
     False when the next run will compile them, once after an install or an upgrade."""
     try:
         return all(f.signatures or f._cache._cache_file._load_index() for f in _COMPILED)
@@ -51,7 +51,6 @@ def cache_dir() -> str:
         return str(_COMPILED[0]._cache._cache_path)
     except Exception:
         return "numba's cache"
-
 
 
 def cache_paths() -> list[str]:

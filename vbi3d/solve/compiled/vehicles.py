@@ -49,7 +49,7 @@ def _unit_histories(u_tab, u_lane, u_n, u_nr, u_off, r_off, Uc, KMC, Gr, ph_nnz,
 def _history_forces(t, nr, nvc, Gr, ph_nnz, ph_col, ph_val, z, zo, zs, hu, o, Ph, orr):
     """Ph = g_r + M_rf vm + C_rf vc - B hu of one unit of table entry t: sparse rows over its
     [vm, vc, hu] (columns c below nvc = 2 nmax: its [vm, vc] padded, z[zo + c zs]; the others
-    its hu, from hu[o]), into Ph from Ph[orr].  (Offsets, not views: see _kernel's note on
+    its hu, from hu[o]), into Ph from Ph[orr].  (Offsets, not views: see loop._kernel's note on
     reference counts.)"""
     for a in range(nr):
         acc = Gr[t, a]
