@@ -30,7 +30,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 __all__ = ["InputError", "InputWarning", "Table", "load_toml", "read_text", "check_finite",
            "check_name", "did_you_mean", "warn", "finite_float", "positive_float", "positive_int",
-           "REQUIRED"]
+           "REQUIRED", "FROM_SCHEMA"]
 
 
 class InputError(ValueError):
@@ -168,6 +168,19 @@ class _Required:
 REQUIRED: Any = _Required()
 
 
+class _FromSchema:
+    def __repr__(self) -> str:
+        return "FROM_SCHEMA"
+
+
+FROM_SCHEMA: Any = _FromSchema()
+"""A getter's default for a default or bound not given by the reader: the schema's
+(:mod:`vbi3d.schema`), else none (a required key, no bound)."""
+
+_NO_BOUND = {"positive": False, "nonnegative": False, "minimum": None, "maximum": None,
+             "choices": None, "length": None}
+
+
 def load_toml(path: str | Path) -> dict:
     """Read a TOML file; a syntax error becomes an :class:`InputError` naming the file."""
     path = Path(path)
@@ -209,13 +222,27 @@ class Table:
         Dotted key path of this table inside the file, e.g. ``"bridge.beam"``.
     """
 
-    def __init__(self, data: dict | None, source: str = "<input>", path: str = ""):
+    observer: Any = None
+    """A callable ``observer(table, key, getter, default, bounds)`` told of every table made
+    (``key`` None) and every key read, with the default and bounds in force (tests record what
+    the readers read through it)."""
+
+    def __init__(self, data: dict | None, source: str = "<input>", path: str = "",
+                 schema: str | None = None):
         if data is not None and not isinstance(data, dict):
             raise InputError(source, path, f"expected a table, got {_type_name(data)}")
         self.data = dict(data or {})
         self.source = source
         self.path = path
         self._used: set[str] = set()
+        if schema is not None and ":" not in schema:  # a file kind: the path says the table
+            from vbi3d import schema as _schema
+
+            schema = _schema.resolve(schema, path) or f"{schema}:?{path}"
+        self.schema = schema
+        """Schema path of this table (``"scenario:bridge.beam"``), or None (no schema)."""
+        if Table.observer is not None:
+            Table.observer(self, None, "table", None, {})
 
     # -- plumbing ----------------------------------------------------------------------------
     def error(self, key: str | None, message: str) -> InputError:
@@ -229,6 +256,32 @@ class Table:
 
     def keys(self) -> Iterable[str]:
         return self.data.keys()
+
+    def _spec(self):
+        if self.schema is None:
+            return None
+        from vbi3d import schema as _schema
+
+        return _schema.spec(self.schema)
+
+    def _resolve(self, key: str, getter: str, default: Any, bounds: dict) -> Any:
+        """The default and bounds in force: the reader's, else the schema's (a default the
+        schema says is computed, or a bound the reader works out, must come from the reader)."""
+        spec = self._spec()
+        k = spec.key(key) if spec is not None else None
+        if default is FROM_SCHEMA:
+            from vbi3d.schema import Computed
+
+            default = REQUIRED if k is None or isinstance(k.default, Computed) else k.default
+            if isinstance(default, list | dict):
+                default = type(default)(default)
+        for name, value in bounds.items():
+            if value is FROM_SCHEMA:
+                bounds[name] = (getattr(k, name) if k is not None and name not in k.context
+                                else _NO_BOUND[name])
+        if Table.observer is not None:
+            Table.observer(self, key, getter, default, dict(bounds))
+        return default
 
     def _raw(self, key: str, default: Any) -> Any:
         self._used.add(key)
@@ -244,16 +297,23 @@ class Table:
         return self.data[key]
 
     def finish(self, known: Iterable[str] = ()) -> None:
-        """Raise if the table holds keys that no getter asked for.
+        """Raise if the table holds keys that no getter asked for, or that the schema does not
+        list for this table (:mod:`vbi3d.schema`).
 
         ``known`` adds keys that are valid here but were not read on this path (the keys of
-        another ``kind``), so the "did you mean" hint can offer them too."""
-        unknown = sorted(set(self.data) - self._used)
+        another ``kind``), so the "did you mean" hint can offer them too; the schema's keys are
+        offered as well."""
+        spec = self._spec()
+        unknown = set(self.data) - self._used
+        valid = set(known)
+        if spec is not None and not spec.open:
+            unknown |= set(self.data) - spec.names
+            valid |= spec.names
         if unknown:
-            keys = sorted(self._used | set(known))
-            hint = did_you_mean(unknown[0], keys)
-            listed = ", ".join(keys) or "none"
-            raise self.error(unknown[0], f"unknown key{hint} (keys read here: {listed})")
+            word = sorted(unknown)[0]
+            hint = did_you_mean(word, sorted((self._used | valid) - unknown))
+            listed = ", ".join(sorted(self._used | set(known)))
+            raise self.error(word, f"unknown key{hint} (keys read here: {listed or 'none'})")
 
     def check_keys(self, known: Iterable[str]) -> None:
         """Refuse at once a key that is not in ``known`` (for tables whose later reading
@@ -269,43 +329,51 @@ class Table:
         warnings.warn(InputWarning(str(self.error(key, message))), stacklevel=3)
 
     # -- scalars -----------------------------------------------------------------------------
+    # A default or bound left out is the schema's (FROM_SCHEMA); every number must be finite.
     def float(
         self,
         key: str,
-        default: Any = REQUIRED,
+        default: Any = FROM_SCHEMA,
         *,
-        positive: bool = False,
-        nonnegative: bool = False,
-        minimum: float | None = None,
-        maximum: float | None = None,
+        positive: bool = FROM_SCHEMA,
+        nonnegative: bool = FROM_SCHEMA,
+        minimum: float | None = FROM_SCHEMA,
+        maximum: float | None = FROM_SCHEMA,
     ) -> float:
+        b = {"positive": positive, "nonnegative": nonnegative, "minimum": minimum,
+             "maximum": maximum}
+        default = self._resolve(key, "float", default, b)
         value = self._raw(key, default)
         if value is None or (value is default and default is not REQUIRED):
             return value
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(key, f"expected a number, got {_type_name(value)} {value!r}")
         value = self._to_float(key, value)
-        self._check_range(key, value, positive, nonnegative, minimum, maximum)
+        self._check_range(key, value, b["positive"], b["nonnegative"], b["minimum"],
+                          b["maximum"])
         return value
 
     def int(
         self,
         key: str,
-        default: Any = REQUIRED,
+        default: Any = FROM_SCHEMA,
         *,
-        positive: bool = False,
-        minimum: int | None = None,
-        maximum: int | None = None,
+        positive: bool = FROM_SCHEMA,
+        minimum: int | None = FROM_SCHEMA,
+        maximum: int | None = FROM_SCHEMA,
     ) -> int:
+        b = {"positive": positive, "minimum": minimum, "maximum": maximum}
+        default = self._resolve(key, "int", default, b)
         value = self._raw(key, default)
         if value is None or (value is default and default is not REQUIRED):
             return value
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {_type_name(value)} {value!r}")
-        self._check_range(key, value, positive, False, minimum, maximum)
+        self._check_range(key, value, b["positive"], False, b["minimum"], b["maximum"])
         return int(value)
 
-    def bool(self, key: str, default: Any = REQUIRED) -> bool:
+    def bool(self, key: str, default: Any = FROM_SCHEMA) -> bool:
+        default = self._resolve(key, "bool", default, {})
         value = self._raw(key, default)
         if value is default and default is not REQUIRED:
             return value
@@ -313,7 +381,11 @@ class Table:
             raise self.error(key, f"expected true or false, got {value!r}")
         return value
 
-    def str(self, key: str, default: Any = REQUIRED, *, choices: Sequence[str] | None = None) -> str:
+    def str(self, key: str, default: Any = FROM_SCHEMA, *,
+            choices: Sequence[str] | None = FROM_SCHEMA) -> str:
+        b = {"choices": choices}
+        default = self._resolve(key, "str", default, b)
+        choices = b["choices"]
         value = self._raw(key, default)
         if value is None or (value is default and default is not REQUIRED):
             return value
@@ -323,10 +395,10 @@ class Table:
             raise self.error(key, f"{value!r} is not one of {', '.join(map(repr, choices))}")
         return value
 
-    def path_(self, key: str, default: Any = REQUIRED) -> Path:
+    def path_(self, key: str, default: Any = FROM_SCHEMA) -> Path:
         """A file path, relative to the directory of the file this table came from."""
         value = self.str(key, default)
-        if value is None or (value is default and default is not REQUIRED):
+        if value is None or not isinstance(value, str):
             return value
         p = Path(value)
         if not p.is_absolute() and self.source and Path(self.source).exists():
@@ -337,13 +409,15 @@ class Table:
     def floats(
         self,
         key: str,
-        default: Any = REQUIRED,
+        default: Any = FROM_SCHEMA,
         *,
-        positive: bool = False,
-        nonnegative: bool = False,
-        length: int | None = None,
+        positive: bool = FROM_SCHEMA,
+        nonnegative: bool = FROM_SCHEMA,
+        length: int | None = FROM_SCHEMA,
         nonempty: bool = True,
     ) -> list[float]:
+        b = {"positive": positive, "nonnegative": nonnegative, "length": length}
+        default = self._resolve(key, "floats", default, b)
         value = self._raw(key, default)
         if value is None or (value is default and default is not REQUIRED):
             return value
@@ -356,15 +430,16 @@ class Table:
             if isinstance(v, bool) or not isinstance(v, int | float):
                 raise self.error(key, f"item {i}: expected a number, got {_type_name(v)} {v!r}")
             v = self._to_float(f"{key}[{i}]", v)
-            self._check_range(f"{key}[{i}]", v, positive, nonnegative, None, None)
+            self._check_range(f"{key}[{i}]", v, b["positive"], b["nonnegative"], None, None)
             out.append(v)
         if nonempty and not out:
             raise self.error(key, "expected at least one value")
-        if length is not None and len(out) != length:
-            raise self.error(key, f"expected {length} values, got {len(out)}")
+        if b["length"] is not None and len(out) != b["length"]:
+            raise self.error(key, f"expected {b['length']} values, got {len(out)}")
         return out
 
-    def strs(self, key: str, default: Any = REQUIRED) -> list[str]:
+    def strs(self, key: str, default: Any = FROM_SCHEMA) -> list[str]:
+        default = self._resolve(key, "strs", default, {})
         value = self._raw(key, default)
         if value is default and default is not REQUIRED:
             return value
@@ -377,16 +452,18 @@ class Table:
     # -- nested tables -----------------------------------------------------------------------
     def table(self, key: str, default: Any = REQUIRED) -> Table:
         """Sub-table ``key``; with a default of ``{}`` a missing table reads as empty."""
+        self._resolve(key, "table", default, {})
         value = self._raw(key, default)
         if value is None:
             return None
         child = f"{self.path}.{key}" if self.path else key
         if not isinstance(value, dict):
             raise self.error(key, f"expected a table, got {_type_name(value)}")
-        return Table(value, self.source, child)
+        return Table(value, self.source, child, schema=self._child(key, False))
 
     def tables(self, key: str, default: Any = REQUIRED) -> list[Table]:
         """Array of tables ``[[key]]``; items are labelled ``key #1``, ``key #2``..."""
+        self._resolve(key, "tables", default, {})
         value = self._raw(key, default)
         if value is None:
             return []
@@ -395,10 +472,20 @@ class Table:
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise self.error(key, "expected an array of tables")
         base = f"{self.path}.{key}" if self.path else key
-        return [Table(v, self.source, f"{base} #{i + 1}") for i, v in enumerate(value)]
+        schema = self._child(key, True)
+        return [Table(v, self.source, f"{base} #{i + 1}", schema=schema)
+                for i, v in enumerate(value)]
+
+    def _child(self, key: str, array: bool) -> str | None:
+        if self.schema is None:
+            return None
+        from vbi3d import schema as _schema
+
+        return _schema.child(self.schema, key, array) or f"{self.schema}.?{key}"
 
     def any(self, key: str, default: Any = REQUIRED) -> Any:
         """The raw value (for values whose type depends on their content)."""
+        self._resolve(key, "any", default, {})
         return self._raw(key, default)
 
     # -- helpers -----------------------------------------------------------------------------

@@ -43,7 +43,7 @@ class Scenario:
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", *, bridge=None) -> Scenario:
         """Parse a scenario; ``bridge`` (a ModalBridge) skips building the bridge again."""
-        root = Table(copy.deepcopy(data), source, "")
+        root = Table(copy.deepcopy(data), source, "", schema="scenario")
         return _parse(root, data, bridge)
 
     @classmethod
@@ -216,7 +216,8 @@ def _tracks(root: Table, bridge, x0: float, x1: float) -> list[TrackSetup]:
     irr_table = root.table("irregularity", None)
     if irr_table is not None:
         irr_table._used.update(irr_table.data)  # checked per track below
-    tables = root.tables("track", None) or [Table({"name": "T1"}, root.source, "track #1")]
+    tables = root.tables("track", None) or [Table({"name": "T1"}, root.source, "track #1",
+                                                         schema="scenario")]
     tracks, wavelengths, explicit = [], {}, []
     for t in tables:
         name = check_name(t.source, t.path, "name", t.str("name", f"T{len(tracks) + 1}"),
@@ -252,7 +253,7 @@ def _tracks(root: Table, bridge, x0: float, x1: float) -> list[TrackSetup]:
 
 
 def _copy(t: Table) -> Table:
-    return Table(copy.deepcopy(t.data), t.source, t.path)
+    return Table(copy.deepcopy(t.data), t.source, t.path, schema=t.schema)
 
 
 @dataclass(frozen=True)

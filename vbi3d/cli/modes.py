@@ -28,8 +28,8 @@ def load_bridge(path: str):
 
     data = load_toml(path)
     if "bridge" not in data:
-        raise Table(data, path).error("bridge", "is required but missing")
-    return bridge_from_table(Table(data["bridge"], path, "bridge"))
+        raise Table(data, path, schema="scenario").error("bridge", "is required but missing")
+    return bridge_from_table(Table(data["bridge"], path, "bridge", schema="scenario"))
 
 
 def _modes(args) -> int:

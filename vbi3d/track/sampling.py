@@ -33,7 +33,7 @@ def scenario_irregularity(path: Path, approach: float = DEFAULT_APPROACH):
     The extent is ``x_start_m`` / ``x_end_m`` of ``[irregularity]`` if given, else the bridge
     (sum of ``[bridge.beam] spans_m``) plus ``approach`` metres on each side.
     """
-    root = Table(load_toml(path), source=str(path))
+    root = Table(load_toml(path), source=str(path), schema="scenario")
     if "irregularity" not in root:
         raise root.error("irregularity", "is required: the scenario has no [irregularity] table")
     table = root.table("irregularity")

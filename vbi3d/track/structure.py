@@ -253,7 +253,8 @@ def find_structure(name_or_path: str | Path) -> Path:
 def load_structure(name_or_path: str | Path) -> TrackStructure:
     """A bundled track structure by name, or a structure file."""
     path = find_structure(name_or_path)
-    return structure_from_table(Table(load_toml(path), str(path), ""), name=path.stem)
+    return structure_from_table(Table(load_toml(path), str(path), "", schema="structure"),
+                                name=path.stem)
 
 
 def structure_of_track(t: Table, deck_length: float = float("inf")) -> TrackStructure | None:

@@ -85,7 +85,8 @@ def _vehicle_from_table(t: Table, parameters: dict | None, dimension: str,
     if parameters:
         merged = dict(ptab.data)
         merged.update(parameters)
-        ptab = Table(merged, f"{t.source} (with overrides {sorted(parameters)})", ptab.path)
+        ptab = Table(merged, f"{t.source} (with overrides {sorted(parameters)})", ptab.path,
+                     schema=ptab.schema)
     try:
         return build_vehicle(template, ptab, dimension=dimension, name=title)
     except ValueError as exc:
@@ -101,7 +102,7 @@ def load_vehicle(name_or_path: str | Path, parameters: dict | None = None,
     ``parameters`` override the file's ``[parameters]`` (same keys, SI units).
     """
     path = find_model(name_or_path, "vehicles")
-    t = Table(load_toml(path), str(path))
+    t = Table(load_toml(path), str(path), schema="vehicle")
     return _vehicle_from_table(t, parameters, dimension)
 
 
@@ -123,9 +124,9 @@ def load_train(name_or_path: str | Path, parameters: dict | None = None,
     if dimension not in ("3d", "2d"):
         raise InputError("", "dimension", f'expected "3d" or "2d", got {dimension!r}')
     path = find_model(name_or_path)
-    t = Table(load_toml(path), str(path))
-    if "template" in t:
-        v = _vehicle_from_table(t, parameters, dimension)
+    t = Table(load_toml(path), str(path), schema="train")
+    if "template" in t:  # a vehicle file
+        v = _vehicle_from_table(Table(t.data, t.source, schema="vehicle"), parameters, dimension)
         return Train(v.name, (v,), source=str(path))
     name = t.str("name", path.stem)
     source = t.str("source", "")
@@ -163,7 +164,8 @@ def load_train(name_or_path: str | Path, parameters: dict | None = None,
                 src = f"{u.source}: {u.path}" + (f" (with overrides {sorted(parameters)})"
                                                   if parameters else "")
                 try:
-                    model = build_vehicle(template, Table(over, src, "parameters"),
+                    model = build_vehicle(template, Table(over, src, "parameters",
+                                                          schema=f"parameters.{template}:"),
                                           dimension=dimension, name=uname or template)
                 except ValueError as exc:
                     if isinstance(exc, InputError):
@@ -175,7 +177,7 @@ def load_train(name_or_path: str | Path, parameters: dict | None = None,
                              else Path(path).parent / vehicle)
                 except InputError as exc:
                     raise InputError(u.source, u.path, f'key "vehicle": {exc}') from None
-                vt = Table(load_toml(vpath), str(vpath))
+                vt = Table(load_toml(vpath), str(vpath), schema="vehicle")
                 model = _vehicle_from_table(vt, over or None, dimension, name=uname)
             for _ in range(count):
                 units.append(model)

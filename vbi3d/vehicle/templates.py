@@ -92,8 +92,12 @@ def build_vehicle(template: str, parameters: Table | dict | object, *, dimension
     if isinstance(parameters, t.params):
         p = parameters
     else:
-        table = parameters if isinstance(parameters, Table) else Table(parameters, source,
-                                                                        "parameters")
+        # the template's own schema table (vbi3d.schema): its keys are the dataclass fields
+        if isinstance(parameters, Table):
+            table = Table(parameters.data, parameters.source, parameters.path,
+                          schema=f"parameters.{template}:")
+        else:
+            table = Table(parameters, source, "parameters", schema=f"parameters.{template}:")
         p = read_params(t.params, table)
     return t.build(p, dimension, name or template)
 
