@@ -45,10 +45,12 @@ def _condition(t: Table, key: str):
         if value not in (FIXED, FREE):
             raise t.error(key, f'expected "fixed", "free" or a spring stiffness, got {value!r}')
         return value
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0 \
+            or not np.isfinite(value):
         raise t.error(
             key,
-            f'expected "fixed", "free" or a positive spring stiffness [N/m or N m/rad], got {value!r}',
+            f'expected "fixed", "free" or a positive finite spring stiffness [N/m or N m/rad], '
+            f"got {value!r}",
         )
     return Spring(float(value))
 

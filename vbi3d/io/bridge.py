@@ -170,12 +170,14 @@ def line_nodes_from_table(t: Table, *, nested: bool = True) -> LineNodes:
             and all(
                 isinstance(p, list)
                 and len(p) == 3
-                and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p)
+                and all(isinstance(c, int | float) and not isinstance(c, bool)
+                        and np.isfinite(c) for c in p)
                 for p in poly
             )
         )
         if not ok:
-            raise t.error("polyline_m", "expected at least two points [x, y, z] in m")
+            raise t.error("polyline_m", "expected at least two points [x, y, z] in m (finite "
+                                        "numbers)")
         poly = tuple(tuple(float(c) for c in p) for p in poly)
     twist = None
     if nested and "twist_from" in t:
