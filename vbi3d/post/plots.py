@@ -313,7 +313,7 @@ def plot_irregularity(result, path: str | Path) -> Path | None:
         return None
     lo, hi = float(x.min()), float(x.max())
     irr = irregularity_from_table(Table(table, str(result.attrs.get("scenario_source", "")),
-                                        "irregularity"), lo, hi)
+                                        "irregularity", schema="scenario"), lo, hi)
     return plot_irregularity_profile(irr, sample(irr), path, bridge=_deck_range(data))
 
 
