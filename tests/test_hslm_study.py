@@ -1,9 +1,9 @@
 """The HSLM-A study (EN 1991-2 6.4.6.1.1, Annex E): resonance, the envelope, resuming, input.
 
-The bridge is a 20 m simply supported beam (EI = 8.75e9 N m^2, m = 15 000 kg/m, 2% damping),
+The bridge (examples/hslm_span20/span20.toml) is a 20 m simply supported beam (EI = 8.75e9 N m^2, m = 15 000 kg/m, 2% damping),
 2D, its vertical modes up to 60 Hz (four: f_max = 30 Hz of EN 1990 A2.4.4.2.1 is reached), so
 n0 = pi / (2 L^2) sqrt(EI / m) = 3.0 Hz.  A train of coaches of length D excites mode 1 at
-resonance when v = n0 D (EN 1991-2 Annex E; Fryba 1996, ch. 4): A1 (D = 18 m) at 194 km/h, A5
+resonance when v = n0 D (EN 1991-2 Annex E; Fryba, Dynamics of Railway Bridges, 1996): A1 (D = 18 m) at 194 km/h, A5
 (22 m) at 238 km/h, A10 (27 m) at 292 km/h, at least 54 km/h apart (and their second
 resonances, v = n0 D / 2, are below 150 km/h): the speeds 225 ... 250 km/h see A5's resonance
 only.
@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from vbi3d.config import InputError
+from vbi3d.config import InputError, load_toml
 from vbi3d.post.envelope import Envelope
 from vbi3d.post.hslm import hslm_scenario, hslm_study, plot_hslm
 from vbi3d.scenario import Scenario
@@ -29,27 +30,19 @@ STEP = 5.0  # [km/h]
 SPEEDS = [225.0 + STEP * i for i in range(6)]
 ACC = "check.deck_vertical_acceleration_m_s2"
 DYN = "check.dynamic_effect_vs_lm71_x_phi_m"
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "hslm_span20" / "span20.toml"
 
 
 def beam(max_frequency_hz: float = 60.0) -> dict:
-    return {
-        "bridge": {"max_frequency_hz": max_frequency_hz, "damping_ratio": 0.02,
-                   "beam": {"spans_m": [L], "elements_per_span": 10,
-                            "section": {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 5.0,
-                                        "Iy_m4": 0.25, "Iz_m4": 10.0, "J_m4": 4.0,
-                                        "mass_kg_per_m": MASS,
-                                        "polar_mass_kgm2_per_m": 1.0e5}}},
-        "train": [{"axle_positions_m": [0.0], "axle_loads_N": [1e5], "speed_kmh": 100.0,
-                   "direction": -1}],
-        "analysis": {"interaction": "moving-load", "dimension": "2d", "dt_s": 2e-3,
-                     "free_vibration_s": 0.1, "approach_m": 5.0},
-        "output": {"sections_m": [10.0], "section_names": ["mid"]},
-    }
+    """The example's scenario (its modes up to ``max_frequency_hz`` [Hz])."""
+    data = load_toml(EXAMPLE)
+    data["bridge"]["max_frequency_hz"] = max_frequency_hz
+    return data
 
 
 @pytest.fixture(scope="module")
 def scenario():
-    return Scenario.from_dict(beam(), "beam.toml")
+    return Scenario.from_file(EXAMPLE)
 
 
 @pytest.fixture(scope="module")
@@ -58,9 +51,12 @@ def study(scenario, tmp_path_factory):
     return hslm_study(scenario, SPEEDS, folder, trains=TRAINS, workers=1)
 
 
-def test_the_train_is_replaced_by_the_hslm_train(scenario):
+def test_the_train_is_replaced_by_the_hslm_train():
     """Moving loads of Table E.1 (2N + 14 axles of P) on the first train's track and
     direction."""
+    data = beam()
+    data["train"][0]["direction"] = -1
+    scenario = Scenario.from_dict(data, "beam.toml")
     sc = hslm_scenario(scenario, "a5")
     (run,) = sc.runs
     n, _, _, p = HSLM_A["A5"]
@@ -165,14 +161,12 @@ def test_bad_input_is_one_line(scenario, tmp_path, trains, speeds, key):
 
 
 def test_cli(study, tmp_path, capsys):
-    """The command over the study's folder: nothing computed again (the same scenario, read
-    from TOML), the verdict table first, the governing trains, the plot, exit status 1 (the
-    resonance fails 3.5 m/s^2)."""
+    """The command over the study's folder: nothing computed again (the same scenario file),
+    the verdict table first, the governing trains, the plot, exit status 1 (the resonance fails
+    3.5 m/s^2)."""
     from vbi3d.cli import main
-    from vbi3d.post.report import to_toml
 
-    toml = tmp_path / "beam.toml"
-    toml.write_text(to_toml(beam()))
+    toml = EXAMPLE
     png = tmp_path / "hslm.png"
     args = ["hslm", str(toml), "--speeds", "225:250:5", "-o", str(study.folder), "--trains",
             ",".join(TRAINS), "--workers", "1", "--quiet"]

@@ -317,6 +317,10 @@ def _checks(env: Envelope, trains, track_type: str, dynamic_limit,
     why = ("no case has a value: 'vbi3d check' could not evaluate it for any case (keep the "
            "histories, 'vbi3d sweep --keep-histories', and run 'vbi3d check' on a case for the "
            "reason; e.g. modes that stop below f_max = max(30 Hz, 1.5 f0, f3))")
+    def without(col: str) -> str:
+        n = int(np.sum(~np.isfinite(np.asarray(env[col], float))))
+        return f"; {n} of {len(env)} speeds where no train has a value" if n else ""
+
     name = "deck vertical acceleration, HSLM-A"
     if column(ACCELERATION):
         v, train, speed = _peak(env, ACCELERATION)
@@ -324,7 +328,8 @@ def _checks(env: Envelope, trains, track_type: str, dynamic_limit,
             name, v, DECK_ACCELERATION_LIMITS[track_type], "m/s2",
             where=f"HSLM-{train} at {speed:g} km/h",
             source=f"EN 1990 A2.4.4.2.1, {track_type} track; HSLM-A, EN 1991-2 6.4.6.1.1",
-            note=f"the largest of 'vbi3d check' over {len(trains)} trains and {len(env)} speeds"))
+            note=f"the largest of 'vbi3d check' over {len(trains)} trains and {len(env)} speeds"
+                 + without(ACCELERATION)))
     else:
         table.skipped.append((name, acceleration_reason or why))
     name = "dynamic effect vs LM71 x Phi, HSLM-A"
@@ -340,7 +345,7 @@ def _checks(env: Envelope, trains, track_type: str, dynamic_limit,
             source=f"EN 1991-2 6.4.6.5 (3): (1 + phi'_dyn + phi''/2) x HSLM <= {dynamic_limit[1]}",
             note="the case's governing member's value against the smallest Phi x LM71 over the "
                  "members (conservative where members differ); a failure means the dynamic "
-                 "analysis, not LM71 x Phi, governs the design"))
+                 "analysis, not LM71 x Phi, governs the design" + without(DYNAMIC)))
     return table
 
 
