@@ -40,7 +40,8 @@ def register(sub) -> None:
     p.add_argument("--comfort-level", choices=tuple(COMFORT_LEVELS), default="very good",
                    help="EN 1990 A2 Table A2.9 level for the car-body acceleration")
     p.add_argument("--speed-kmh", type=float, default=None,
-                   help="line speed for the twist limit [km/h] (default: the run's train speed)")
+                   help="line speed for the twist and horizontal-deformation limits [km/h] "
+                        "(default: the run's train speed)")
     p.add_argument("--window-m", type=float, default=None,
                    help="sliding mean over this length of track for Y/Q, dQ/Q0 and sum Y "
                         "[m]; default: the 2 m means of EN 14363 / UIC 518 for Y/Q and "

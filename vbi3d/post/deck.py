@@ -611,13 +611,18 @@ def lateral_deformation(result, deck: Deck, *, speed_kmh: float | None = None,
                          f"end of {(before or after).name}")
                 if rot is None or a > rot[0]:
                     rot = (a, tr.name, x, where, loaded.name)
+    if not math.isfinite(radius[0]):
+        raise NotEvaluated("the modes of the run give no horizontal deflection of the deck "
+                           "under the nosing force")
     v = train_speed_kmh(result) if speed_kmh is None else speed_kmh
     vtxt = "speed unknown: V > 200 km/h assumed" if v is None else f"V = {v:g} km/h"
     a_lim, r_lim = horizontal_limits(math.inf if v is None else v, decks)
     loads = (f"nosing force {qn / 1e3:g} kN (EN 1991-2 6.5.2, {NOSING_FORCE_N / 1e3:g} kN x "
              f"alpha = {alpha:g}) at the worst position")
     loads += (f" + a uniform {ql / 1e3:g} kN/m over the deck (given)" if ql else "")
-    common = (f"static, from the {deck.frequencies.size} modes of the run (q = Q/omega^2); "
+    n_lat = sum(t == "lateral" for t in deck.types)
+    common = (f"static, from the {deck.frequencies.size} modes of the run, {n_lat} of them "
+              "lateral (q = Q/omega^2); "
               f"loads: {loads}, one track loaded at a time, at rail level; wind, centrifugal "
               "force and temperature are not included"
               + (" except as the given line load" if ql else "") + "; " + _run_lateral(result,
