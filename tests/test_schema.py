@@ -314,6 +314,27 @@ def test_schema_choices_are_the_registries():
     assert schema.IRREGULARITY_KINDS == tuple(_kinds())
 
 
+def test_schema_bounds_are_the_code_constants():
+    """Where a bound or a list of choices is also a constant of the code, they are equal."""
+    from vbi3d.bridge.config import MAX_ELEMENTS
+    from vbi3d.io.bridge import ACTIONS, LENGTH_UNITS, MASS_UNITS
+    from vbi3d.track.from_table import MAX_FREQUENCIES
+    from vbi3d.track.psd import COMPONENTS
+    from vbi3d.track.semi_periodic import FRA_MAX_DEVIATION, HARMONICS
+
+    irr = schema.spec("scenario:irregularity")
+    modes = schema.spec("scenario:bridge.modes")
+    assert irr.key("components").choices == tuple(irr.key("components").default) == COMPONENTS
+    assert irr.key("harmonics").choices == HARMONICS
+    assert irr.key("n_frequencies").maximum == MAX_FREQUENCIES
+    semi = [k for k in irr.variants("fra_class") if "semi" in k.when][0]
+    assert (semi.minimum, semi.maximum) == (min(FRA_MAX_DEVIATION), max(FRA_MAX_DEVIATION))
+    assert schema.spec("scenario:bridge.modes.mass_check").key("action").choices == ACTIONS
+    assert modes.key("length_unit").choices == tuple(LENGTH_UNITS)
+    assert modes.key("mass_unit").choices == tuple(MASS_UNITS)
+    assert schema.spec("scenario:bridge.beam").key("elements_per_span").maximum == MAX_ELEMENTS
+
+
 def test_resolve_display_paths():
     assert schema.resolve("scenario", "train #2.parameters") == "scenario:train[].parameters"
     assert schema.resolve("scenario", "track #1.structure.lateral.sleeper") == \

@@ -244,6 +244,13 @@ class Table:
         if Table.observer is not None:
             Table.observer(self, None, "table", None, {})
 
+    def with_schema(self, schema: str) -> Table:
+        """This table, read against schema path ``schema`` unless it has one already (a
+        reader's entry point called with a plain Table); returns the table itself."""
+        if self.schema is None:
+            self.schema = schema
+        return self
+
     # -- plumbing ----------------------------------------------------------------------------
     def error(self, key: str | None, message: str) -> InputError:
         """An :class:`InputError` located at ``key`` of this table."""

@@ -137,18 +137,19 @@ def _parse(root: Table, data: dict, bridge) -> Scenario:
 
     source = root.source
     a = root.table("analysis", {})
+    # defaults and bounds: vbi3d/schema.py, "scenario:analysis"
     analysis = Analysis(
-        interaction=a.str("interaction", "vbi", choices=("vbi", "moving-load")),
-        dimension=a.str("dimension", "3d", choices=("3d", "2d")),
-        dt=a.float("dt_s", None, positive=True),
-        free_vibration=a.float("free_vibration_s", 1.0, nonnegative=True),
-        approach=a.float("approach_m", 25.0, nonnegative=True),
-        beta=a.float("newmark_beta", 0.25, positive=True),
-        gamma=a.float("newmark_gamma", 0.5, minimum=0.5),
-        coupling=a.str("coupling", "iterative", choices=("iterative", "direct")),
-        tolerance=a.float("tolerance", 1e-8, positive=True),
-        max_iterations=a.int("max_iterations", 50, minimum=2),
-        steps_per_period=a.int("steps_per_period", 20, minimum=2),
+        interaction=a.str("interaction"),
+        dimension=a.str("dimension"),
+        dt=a.float("dt_s"),
+        free_vibration=a.float("free_vibration_s"),
+        approach=a.float("approach_m"),
+        beta=a.float("newmark_beta"),
+        gamma=a.float("newmark_gamma"),
+        coupling=a.str("coupling"),
+        tolerance=a.float("tolerance"),
+        max_iterations=a.int("max_iterations"),
+        steps_per_period=a.int("steps_per_period"),
     )
     a.finish()
     if analysis.tolerance >= 1e-3:
@@ -225,15 +226,14 @@ def _tracks(root: Table, bridge, x0: float, x1: float) -> list[TrackSetup]:
         if any(tr.name == name for tr in tracks):
             raise t.error("name", f"duplicate track name {name!r}")
         line = t.str("line", name if name in bridge.lines else None)
-        e = t.float("eccentricity_m", 0.0)
+        e = t.float("eccentricity_m")
         if abs(e) > MAX_ECCENTRICITY:
             t.warn("eccentricity_m", f"{e:g} m from the line: the model has no deck width, but "
                                      f"a track more than {MAX_ECCENTRICITY:g} m off the axis is "
                                      "beyond the decks of four tracks 4.5 m apart")
         try:
-            line_obj = bridge.track(e, t.float("height_m", 0.0),
-                                    line=line,
-                                    rail_length=t.float("rail_length_m", 0.0, nonnegative=True))
+            line_obj = bridge.track(e, t.float("height_m"), line=line,
+                                    rail_length=t.float("rail_length_m"))
         except KeyError as exc:
             raise t.error("line", str(exc.args[0])) from None
         own = t.table("irregularity", None)
@@ -292,11 +292,11 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
             raise t.error("track", f"is required when there are several tracks ({', '.join(names)})")
         if track not in names:
             raise t.error("track", f"no track {track!r} (tracks: {', '.join(names)})")
-        speed = t.float("speed_kmh", positive=True)
+        speed = t.float("speed_kmh")
         if speed > MAX_SPEED_KMH:
             t.warn("speed_kmh", f"{speed:g} km/h is above {MAX_SPEED_KMH:g} km/h, beyond any "
                                 "railway in service (the vehicle models were not built for it)")
-        direction = t.int("direction", 1)
+        direction = t.int("direction")
         if direction not in (1, -1):
             raise t.error("direction", f"expected 1 or -1, got {direction}")
         name = check_name(t.source, t.path, "name", t.str("name", f"train{i + 1}"),
@@ -327,8 +327,8 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
             if params is not None:
                 params._used.update(params.data)
         else:
-            pos = t.floats("axle_positions_m", nonnegative=True)
-            loads = t.floats("axle_loads_N", positive=True, length=len(pos))
+            pos = t.floats("axle_positions_m")
+            loads = t.floats("axle_loads_N", length=len(pos))
             if params is not None:
                 raise t.error("parameters", "parameters are for models; an inline train takes "
                                             "axle_positions_m and axle_loads_N only")
@@ -338,10 +338,10 @@ def _trains(root: Table, tracks, analysis: Analysis) -> list[TrainRun]:
         _check_axles(t, train)
         runs.append(TrainRun(
             train=train, track=track, speed=kmh_to_ms(speed), direction=direction,
-            entry_time=t.float("entry_time_s", 0.0, nonnegative=True),
-            hunting_amplitude=t.float("hunting_amplitude_m", 0.0, nonnegative=True),
-            hunting_wavelength=t.float("hunting_wavelength_m", 20.0, positive=True),
-            hunting_seed=t.int("hunting_seed", 0, minimum=0),
+            entry_time=t.float("entry_time_s"),
+            hunting_amplitude=t.float("hunting_amplitude_m"),
+            hunting_wavelength=t.float("hunting_wavelength_m"),
+            hunting_seed=t.int("hunting_seed"),
             name=name,
         ))
         t.finish()

@@ -18,7 +18,7 @@ from collections.abc import Callable
 from vbi3d.config import InputError, Table
 from vbi3d.track.irregularity import Irregularity
 from vbi3d.track.psd import COMPONENTS, SPECTRA
-from vbi3d.track.semi_periodic import FRA_MAX_DEVIATION, HARMONICS
+from vbi3d.track.semi_periodic import FRA_MAX_DEVIATION
 
 __all__ = ["KINDS", "irregularity_from_table", "register_kind"]
 
@@ -63,6 +63,7 @@ def irregularity_from_table(
     InputError
         Naming the file, the key and what was expected.
     """
+    table = table.with_schema("scenario:irregularity")  # defaults, bounds: vbi3d/schema.py
     kind = table.str("kind", choices=_kinds())
     x_start = table.float("x_start_m", x_start)
     x_end = table.float("x_end_m", x_end)
@@ -72,18 +73,19 @@ def irregularity_from_table(
                                    "not given by the scenario (no [bridge.beam] spans_m)")
     if not x_end > x_start:
         raise table.error("x_end_m", f"must be > x_start ({x_start} m), got {x_end} m")
-    components = table.strs("components", list(COMPONENTS))
+    # defaults and bounds: vbi3d/schema.py, "scenario:irregularity"
+    components = table.strs("components")
     for c in components:
         if c not in COMPONENTS:
             raise table.error("components", f"{c!r} is not one of {', '.join(COMPONENTS)}")
     common = {
         "x_start": x_start,
         "x_end": x_end,
-        "seed": table.int("seed", 0, minimum=0),
-        "run_in": table.float("run_in_m", 20.0, nonnegative=True),
-        "run_out": table.float("run_out_m", 0.0, nonnegative=True),
+        "seed": table.int("seed"),
+        "run_in": table.float("run_in_m"),
+        "run_out": table.float("run_out_m"),
         "components": tuple(components),
-        "scale": table.float("scale", 1.0, nonnegative=True),
+        "scale": table.float("scale"),
     }
     try:
         if kind in KINDS:
@@ -107,15 +109,15 @@ def _read_spectral(table: Table, common: dict, kind: str) -> Irregularity:
     params = {}
     if kind == "fra-psd":
         params["fra_class"] = table.int("fra_class", minimum=1, maximum=6)
-    lam_min = table.float("wavelength_min_m", None, positive=True)
-    lam_max = table.float("wavelength_max_m", None, positive=True)
+    lam_min = table.float("wavelength_min_m")
+    lam_max = table.float("wavelength_max_m")
     band = None
     if lam_min is not None or lam_max is not None:
         default = SPECTRA[kind](**params).band_m
         band = (lam_min or default[0], lam_max or default[1])
         if not band[0] < band[1]:
             raise table.error("wavelength_max_m", f"must be > wavelength_min_m, got {band} m")
-    n = table.int("n_frequencies", None, minimum=16, maximum=MAX_FREQUENCIES)
+    n = table.int("n_frequencies")  # at most MAX_FREQUENCIES (the schema's maximum)
     if n is None:  # the default of Irregularity.from_psd: a repeat length >= the extent
         lo, hi = band or SPECTRA[kind](**params).band_m
         need = (1.0 / lo - 1.0 / hi) * (common["x_end"] - common["x_start"])
@@ -145,14 +147,14 @@ def _read_semi_periodic(table: Table, common: dict) -> Irregularity:
     cls = table.int("fra_class", minimum=min(FRA_MAX_DEVIATION), maximum=max(FRA_MAX_DEVIATION))
     return Irregularity.fra_semi_periodic(
         cls,
-        total_length=table.float("total_length_m", 80.0, positive=True),
-        rail_length=table.float("rail_length_m", 10.0, positive=True),
-        sleeper_spacing=table.float("sleeper_spacing_m", 0.5, positive=True),
-        micro_spot_vertical=table.float("micro_spot_vertical_m", 0.1, positive=True),
-        micro_spot_lateral=table.float("micro_spot_lateral_m", 0.1, positive=True),
+        total_length=table.float("total_length_m"),
+        rail_length=table.float("rail_length_m"),
+        sleeper_spacing=table.float("sleeper_spacing_m"),
+        micro_spot_vertical=table.float("micro_spot_vertical_m"),
+        micro_spot_lateral=table.float("micro_spot_lateral_m"),
         n_sleeper=_ints3(table, "n_sleeper", 2),
         n_micro=_ints3(table, "n_micro", 2),
-        harmonics=table.str("harmonics", "multiples", choices=HARMONICS),
-        random_phases=table.bool("random_phases", True),
+        harmonics=table.str("harmonics"),
+        random_phases=table.bool("random_phases"),
         **common,
     )

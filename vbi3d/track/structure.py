@@ -165,9 +165,9 @@ def _layer(t: Table, key: str, mass_key: str | None = "mass_kg", required=True):
     sub = t.table(key) if required else t.table(key, None)
     if sub is None:
         return None
-    k = sub.float("k_N_m", positive=True)
-    c = sub.float("c_Ns_m", 0.0, nonnegative=True)
-    m = sub.float(mass_key, 0.0, nonnegative=True) if mass_key else 0.0
+    k = sub.float("k_N_m")  # bounds and defaults: vbi3d/schema.py, "structure:..."
+    c = sub.float("c_Ns_m")
+    m = sub.float(mass_key) if mass_key else 0.0
     sub.finish()
     return k, c, m
 
@@ -203,26 +203,27 @@ def _chains(t: Table, sleeper_mass: float):
 def structure_from_table(t: Table, name: str | None = None) -> TrackStructure:
     """A :class:`TrackStructure` from a model file's or a scenario's table (keys refused if
     unknown)."""
-    title = t.str("name", None) or name or Path(t.source).stem
-    description = t.str("description", "")
-    source = t.str("source", "")
-    spacing = t.float("sleeper_spacing_m", positive=True)
-    per_bay = t.int("elements_per_bay", 2, minimum=1, maximum=16)
+    t = t.with_schema("structure:")  # bounds and defaults: vbi3d/schema.py
+    title = t.str("name") or name or Path(t.source).stem
+    description = t.str("description")
+    source = t.str("source")
+    spacing = t.float("sleeper_spacing_m")
+    per_bay = t.int("elements_per_bay")
     rail = t.table("rail")
-    E = rail.float("E_Pa", positive=True)
-    I_ = rail.float("I_m4", positive=True)
-    m = rail.float("mass_kg_per_m", positive=True)
+    E = rail.float("E_Pa")
+    I_ = rail.float("I_m4")
+    m = rail.float("mass_kg_per_m")
     rail.finish()
     sl = t.table("sleeper", {})
-    sleeper_mass = sl.float("mass_kg", 0.0, nonnegative=True)
+    sleeper_mass = sl.float("mass_kg")
     sl.finish()
     emb, deck = _chains(t, sleeper_mass)
     lateral = None
     lat = t.table("lateral", None)
     if lat is not None:
-        rail_I = lat.float("rail_I_m4", positive=True)
+        rail_I = lat.float("rail_I_m4")
         lsl = lat.table("sleeper", {})
-        lmass = lsl.float("mass_kg", sleeper_mass, nonnegative=True)
+        lmass = lsl.float("mass_kg", sleeper_mass)
         lsl.finish()
         lemb, ldeck = _chains(lat, lmass)
         lat.finish()

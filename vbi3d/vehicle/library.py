@@ -136,10 +136,10 @@ def load_train(name_or_path: str | Path, parameters: dict | None = None,
     gaps: list[float] = []
     if generator == "hslm_a":
         g = t.table("hslm_a")
-        N = g.int("N", positive=True)
-        D = g.float("D_m", positive=True)
-        d = g.float("d_m", positive=True)
-        P = g.float("P_N", positive=True)
+        N = g.int("N")  # bounds: vbi3d/schema.py, "train:hslm_a"
+        D = g.float("D_m")
+        d = g.float("d_m")
+        P = g.float("P_N")
         g.finish()
         if parameters:
             raise InputError(str(path), "", "an HSLM train has no parameters to override")
@@ -150,8 +150,8 @@ def load_train(name_or_path: str | Path, parameters: dict | None = None,
             vehicle = u.str("vehicle", None)
             template = u.str("template", None, choices=sorted(TEMPLATES))
             uname = u.str("name", None)
-            count = u.int("count", 1, positive=True)
-            gap = u.float("gap_m", 0.0, nonnegative=True)
+            count = u.int("count")  # defaults and bounds: vbi3d/schema.py, "train:units[]"
+            gap = u.float("gap_m")
             ptab = u.table("parameters", {})
             u.finish()
             over = dict(ptab.data)
