@@ -25,6 +25,7 @@ from vbi3d.cli import (
     compare,
     export,
     hslm,
+    keys,
     models,
     modes,
     plot,
@@ -43,7 +44,8 @@ REPORT = ("this is a bug in vbi3d, not in the input: please report it on the vbi
           "tracker with the command and the output of the same command with --debug")
 
 # The commands, in the order --help lists them.
-COMMANDS = (run, modes, models, track, tracks, sweep, hslm, check, plot, compare, report, view, export)
+COMMANDS = (run, modes, models, track, tracks, sweep, hslm, check, plot, compare, report, view, export,
+            keys)
 
 
 def build_parser() -> argparse.ArgumentParser:
