@@ -26,6 +26,7 @@ from vbi3d.post import deck as dk
 from vbi3d.post.checks import check_result
 from vbi3d.post.deck_model import deck_of
 from vbi3d.post.verdict import NotEvaluated
+from vbi3d.scenario import Scenario
 from vbi3d.solve.result import Result
 
 L = 20.0
@@ -170,19 +171,45 @@ def test_not_evaluated_without_lateral_modes(span):
         dk.lateral_deformation(res, deck_of(res))
 
 
-def test_cli_lateral_load(span, monkeypatch, capsys):
-    """``vbi3d check --lateral-load``: passed on to the check; a negative load is one line,
-    exit status 2.  (The synthetic result has no output sections, which a results file needs:
-    it is handed to the command in place of the file it would read.)"""
-    from vbi3d.cli import check as cli_check
+def run_scenario(n_modes: int = 40) -> dict:
+    """The span, 3D, two 100 kN axles as moving loads at 150 km/h (the run itself does not
+    enter the check: it is static)."""
+    return {"bridge": {"n_modes": n_modes, "damping_ratio": 0.02,
+                       "beam": {"spans_m": [L], "elements_per_span": 10,
+                                "section": {"E_Pa": SECTION.E, "G_Pa": SECTION.G,
+                                            "A_m2": SECTION.A, "Iy_m4": SECTION.Iy,
+                                            "Iz_m4": SECTION.Iz, "J_m4": SECTION.J,
+                                            "mass_kg_per_m": SECTION.mass,
+                                            "polar_mass_kgm2_per_m": SECTION.polar_mass}}},
+            "train": [{"axle_positions_m": [0.0, 10.0], "axle_loads_N": [1e5, 1e5],
+                       "speed_kmh": 150.0}],
+            "analysis": {"interaction": "moving-load", "dimension": "3d", "dt_s": 5e-3,
+                         "free_vibration_s": 0.0, "approach_m": 1.0},
+            "output": {"sections_m": [10.0]}}
+
+
+def test_results_file_of_a_run_and_the_command(tmp_path, capsys):
+    """A run's results file (40 modes, 10 of them lateral) through ``vbi3d check``: the
+    rotation and radius of the closed forms within the modal truncation (5e-4), the limits of
+    150 km/h, the line load passed on; a negative line load is one line, exit status 2."""
+    import warnings
+
+    import vbi3d
     from vbi3d.cli import main
 
-    monkeypatch.setattr(cli_check, "load_result", lambda path: make_result(span))
-    path = "run.h5"
-    main(["check", path, "--json", "--lateral-load", "2000", "--horizontal-decks", "multi"])
-    out = json.loads(capsys.readouterr().out)
-    rad = next(c for c in out["checks"] if c["name"] == "deck horizontal radius")
-    assert rad["limit"] == 17500.0 and "2 kN/m" in rad["note"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a coarse dt for the highest modes: not checked here
+        path = vbi3d.run(Scenario.from_dict(run_scenario())).to_hdf5(tmp_path / "r.h5")
+    assert main(["check", str(path), "--json", "--lateral-load", "2000",
+                 "--horizontal-decks", "multi"]) in (0, 1)
+    out = {c["name"]: c for c in json.loads(capsys.readouterr().out)["checks"]}
+    rot, rad = out["deck horizontal rotation"], out["deck horizontal radius"]
+    assert rot["value"] == pytest.approx(P * L**2 / (9 * math.sqrt(3) * EI_Z)
+                                         + Q * L**3 / (24 * EI_Z), rel=5e-4)
+    d = P * L**3 / (48 * EI_Z) + 5 * Q * L**4 / (384 * EI_Z)
+    assert rad["value"] == pytest.approx(L**2 / (8 * d), rel=5e-4)
+    assert (rot["limit"], rad["limit"]) == (0.0020, 9500.0)  # 120 < V <= 200 km/h, multi-deck
+    assert "2 kN/m" in rad["note"] and "10 of them lateral" in rad["note"]
     assert main(["check", str(path), "--lateral-load", "-5"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--lateral-load" in err and len(err.splitlines()) == 1
