@@ -430,3 +430,31 @@ def test_nan_and_infinity_are_refused_in_every_number(observed):
                         or "unknown key" in msg:
                     failures.append(f"{path} {key} = {bad}: {msg}")
     assert not failures, "\n".join(failures)
+
+
+# -- the reference ---------------------------------------------------------------------------
+def test_docs_schema_md_is_the_generated_reference():
+    """docs/schema.md is written by vbi3d.schema.markdown(): regenerate it with
+    ``python -c "from vbi3d.schema import markdown; open('docs/schema.md', 'w').write(markdown())"``
+    when the schema changes."""
+    assert (ROOT / "docs/schema.md").read_text(encoding="utf-8") == schema.markdown()
+
+
+def test_reference_lists_every_key_of_every_table():
+    text = schema.markdown()
+    for s in schema.tables().values():
+        part = text.split(f"### {schema._heading(s.path)}\n", 1)
+        assert len(part) == 2, s.path
+        section = part[1].split("\n### ", 1)[0]
+        for k in s.keys:
+            assert f"| `{k.name}` |" in section, (s.path, k.name)
+
+
+def test_cli_keys_prints_one_table_and_refuses_an_unknown_one(capsys):
+    from vbi3d.cli import main
+
+    assert main(["keys", "analysis"]) == 0
+    out = capsys.readouterr().out
+    assert "`newmark_gamma`" in out and "`spans_m`" not in out
+    assert main(["keys", "bridge.bem"]) == 2
+    assert 'did you mean "scenario:bridge.beam"' in capsys.readouterr().err

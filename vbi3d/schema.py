@@ -228,8 +228,8 @@ _SPECS: tuple[Spec, ...] = (
           positive=True),
         Key("mode_types", "strs", "", "keep only modes of these types", None,
             choices=("vertical", "lateral", "torsional", "axial", "coupled", "unknown")),
-        T("beam", "the beam model (source = \"beam\")", when='source = "beam"'),
-        T("modes", "the imported modes (source = \"modes\")", when='source = "modes"'),
+        T("beam", "the beam model", when='source = "beam"'),
+        T("modes", "the imported modes", when='source = "modes"'),
         T("rayleigh", "Rayleigh damping fitted at two frequencies", None),
     )),
     Spec("scenario:bridge.beam", "the 3D frame model of the deck", (
@@ -503,7 +503,8 @@ def _template_specs() -> None:
             keys.append(Key(f.name, kind, _unit_of(f.name), meta.get("doc", ""), default,
                             **bounds))
         path = f"parameters.{name}:"
-        _TABLES[path] = Spec(path, f"[parameters] of template {name}: {tpl.doc}", tuple(keys))
+        _TABLES[path] = Spec(path, tpl.doc.rstrip(".") or f"the parameters of {name}",
+                             tuple(keys))
 
 
 def tables() -> dict[str, Spec]:
@@ -627,7 +628,8 @@ def markdown(only: str | None = None) -> str:
                 doc = k.doc + (f" (when {k.when})" if k.when else "")
                 if k.table:
                     doc += f"; keys of `{k.table}`"
-                lines.append(f"| `{k.name}` | {KINDS[k.kind]} | {k.unit or '–'} | "
-                             f"{_default_text(k)} | {_bounds_text(k)} | {doc} |")
+                cells = (f"`{k.name}`", KINDS[k.kind], k.unit or "–", _default_text(k),
+                         _bounds_text(k), doc)
+                lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
             lines.append("")
     return "\n".join(lines).rstrip() + "\n"
