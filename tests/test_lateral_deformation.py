@@ -209,7 +209,7 @@ def test_results_file_of_a_run_and_the_command(tmp_path, capsys):
     d = P * L**3 / (48 * EI_Z) + 5 * Q * L**4 / (384 * EI_Z)
     assert rad["value"] == pytest.approx(L**2 / (8 * d), rel=5e-4)
     assert (rot["limit"], rad["limit"]) == (0.0020, 9500.0)  # 120 < V <= 200 km/h, multi-deck
-    assert "2 kN/m" in rad["note"] and "10 of them lateral" in rad["note"]
+    assert "2 kN/m" in rad["note"] and "10 of them typed lateral" in rad["note"]
     assert main(["check", str(path), "--lateral-load", "-5"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--lateral-load" in err and len(err.splitlines()) == 1

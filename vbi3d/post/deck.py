@@ -621,7 +621,7 @@ def lateral_deformation(result, deck: Deck, *, speed_kmh: float | None = None,
              f"alpha = {alpha:g}) at the worst position")
     loads += (f" + a uniform {ql / 1e3:g} kN/m over the deck (given)" if ql else "")
     n_lat = sum(t == "lateral" for t in deck.types)
-    common = (f"static, from the {deck.frequencies.size} modes of the run, {n_lat} of them "
+    common = (f"static, from the {deck.frequencies.size} modes of the run, {n_lat} of them typed "
               "lateral (q = Q/omega^2); "
               f"loads: {loads}, one track loaded at a time, at rail level; wind, centrifugal "
               "force and temperature are not included"
