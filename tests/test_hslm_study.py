@@ -1,12 +1,12 @@
 """The HSLM-A study (EN 1991-2 6.4.6.1.1, Annex E): resonance, the envelope, resuming, input.
 
-The bridge (examples/hslm_span20/span20.toml) is a 20 m simply supported beam (EI = 8.75e9 N m^2, m = 15 000 kg/m, 2% damping),
-2D, its vertical modes up to 60 Hz (four: f_max = 30 Hz of EN 1990 A2.4.4.2.1 is reached), so
-n0 = pi / (2 L^2) sqrt(EI / m) = 3.0 Hz.  A train of coaches of length D excites mode 1 at
-resonance when v = n0 D (EN 1991-2 Annex E; Fryba, Dynamics of Railway Bridges, 1996): A1 (D = 18 m) at 194 km/h, A5
-(22 m) at 238 km/h, A10 (27 m) at 292 km/h, at least 54 km/h apart (and their second
-resonances, v = n0 D / 2, are below 150 km/h): the speeds 225 ... 250 km/h see A5's resonance
-only.
+The bridge (examples/hslm_span20/span20.toml) is a 20 m simply supported beam (EI = 8.75e9
+N m^2, m = 15 000 kg/m, 2 % damping), 2D, its vertical modes up to 60 Hz (four: f_max = 30 Hz
+of EN 1990 A2.4.4.2.1 is reached), so n0 = pi / (2 L^2) sqrt(EI / m) = 3.0 Hz.  A train of
+coaches of length D excites mode 1 at resonance when v = n0 D (EN 1991-2 Annex E; Fryba,
+Dynamics of Railway Bridges, 1996): A1 (D = 18 m) at 194 km/h, A5 (22 m) at 238 km/h, A10
+(27 m) at 292 km/h, at least 54 km/h apart (and their second resonances, v = n0 D / 2, are
+below 150 km/h): the speeds 225 ... 250 km/h see A5's resonance only.
 """
 
 from __future__ import annotations
