@@ -255,8 +255,10 @@ def test_solve_unit_finds_the_fixed_point_of_the_law():
     tread = np.ones(nw, dtype=np.bool_)
     nc, no = law.N_CORR * nw, law.N_OBS * nw
     dc, obs, phi = np.zeros(nc), np.zeros(no), np.zeros(nc)
-    resid0, its = law.solve_unit(nw, obs0, Jo, par, tread, c0, dc, 1e-6, 30, obs, phi,
-                                 np.zeros((law.N_CORR, law.N_OBS)), np.zeros((nc, nc)),
+    blocks = law.wheel_blocks(Jo, nw)
+    assert blocks.tolist() == [0, 1, 2]  # (coupled by 1e-10: each wheel its own group)
+    resid0, its = law.solve_unit(nw, obs0, Jo, par, tread, blocks, c0, dc, 1e-6, 30, obs,
+                                 phi, np.zeros((nc, law.N_OBS)), np.zeros((nc, nc)),
                                  np.zeros(nc), np.zeros(18))
     assert resid0 > 1e3 and 1 <= its <= 8
     after = obs0 + Jo @ dc
@@ -266,12 +268,14 @@ def test_solve_unit_finds_the_fixed_point_of_the_law():
                                    + dc[law.N_CORR * i:law.N_CORR * (i + 1)], c, atol=1e-6)
 
 
-def test_solve_unit_with_strongly_coupled_wheels_takes_the_whole_matrix():
-    """Wheels whose corrections move each other's creep forces four times as much as their own
-    (a unit's wheels couple by 1e-7 or less), with the creep saturating: wheel-by-wheel Newton
-    stalls (measured: the residual falls by less than 4 in an iteration) and the iteration goes
-    on with the whole matrix to the fixed point c + dc = law(obs0 + Jo dc), checked afresh to
-    the tolerance asked (1e-6 N)."""
+@pytest.mark.parametrize("grouped", [False, True])
+def test_solve_unit_with_strongly_coupled_wheels_takes_the_whole_matrix(grouped):
+    """Wheels whose corrections move each other's creep forces four times as much as their own,
+    with the creep saturating.  Solved wheel by wheel (grouped=False), Newton stalls (the
+    residual falls by less than 4 in an iteration) and the iteration goes on with the whole
+    matrix; wheel_blocks puts the two wheels in one group (grouped=True).  Either way the
+    fixed point c + dc = law(obs0 + Jo dc) is reached, checked afresh to the tolerance asked
+    (1e-6 N)."""
     nw = 2
     par = np.array([_par(), _par()])
     obs0 = np.array([-1.1 * DELTA0, 0.0, 1e-3, 0.0, 3e4,
@@ -284,9 +288,11 @@ def test_solve_unit_with_strongly_coupled_wheels_takes_the_whole_matrix():
         Jo[o + law.OBS_FY, other + law.CORR_Y] = -0.8
     nc, no = law.N_CORR * nw, law.N_OBS * nw
     dc = np.zeros(nc)
-    _, its = law.solve_unit(nw, obs0, Jo, par, np.ones(nw, dtype=np.bool_), np.zeros(nc), dc,
-                            1e-6, 30, np.zeros(no), np.zeros(nc),
-                            np.zeros((law.N_CORR, law.N_OBS)), np.zeros((nc, nc)),
+    blocks = law.wheel_blocks(Jo, nw) if grouped else np.arange(nw + 1)
+    assert blocks.tolist() == ([0, 2] if grouped else [0, 1, 2])
+    _, its = law.solve_unit(nw, obs0, Jo, par, np.ones(nw, dtype=np.bool_), blocks,
+                            np.zeros(nc), dc, 1e-6, 30, np.zeros(no), np.zeros(nc),
+                            np.zeros((nc, law.N_OBS)), np.zeros((nc, nc)),
                             np.zeros(nc), np.zeros(18))
     assert 1 <= its < 30
     after = obs0 + Jo @ dc
@@ -597,7 +603,33 @@ def test_solve_unit_reports_a_singular_newton_matrix_as_not_converged():
     Jo[law.OBS_GAP_Z, law.CORR_Z] = 1.0 / J[law.CORR_Z, law.OBS_GAP_Z]
     obs0 = np.array([-delta, 0.0, 0.0, 0.0, 0.0])
     dc = np.zeros(law.N_CORR)
-    _, its = law.solve_unit(1, obs0, Jo, par, np.ones(1, dtype=np.bool_), np.zeros(3), dc,
-                            1e-6, 30, np.zeros(5), np.zeros(3), np.zeros((3, 5)),
-                            np.zeros((3, 3)), np.zeros(3), np.zeros(18))
+    _, its = law.solve_unit(1, obs0, Jo, par, np.ones(1, dtype=np.bool_), np.arange(2),
+                            np.zeros(3), dc, 1e-6, 30, np.zeros(5), np.zeros(3),
+                            np.zeros((3, 5)), np.zeros((3, 3)), np.zeros(3), np.zeros(18))
     assert its == 30 and np.all(np.isfinite(dc))
+
+
+def test_wheel_blocks_are_the_wheelsets_of_a_car():
+    """The groups Newton's method solves together on a real car (ICE 3 power car, 8 wheels):
+    the two wheels of a wheelset couple fully through its lateral, yaw and spin freedoms (the
+    creep forces of one respond to the other's corrections as to its own), wheelsets of a
+    bogie by about 1e-5, so each wheelset is one group; and a stricter threshold than that
+    coupling merges the bogie's wheelsets."""
+    from vbi3d.solve.wheels import unit_law
+
+    sc = Scenario.from_dict({
+        "bridge": {"n_modes": 4, "beam": {"spans_m": [30.0], "elements_per_span": 8,
+                                          "section": {"E_Pa": 3e10, "G_Pa": 1.2e10, "A_m2": 7.0,
+                                                      "Iy_m4": 8.0, "Iz_m4": 30.0, "J_m4": 10.0,
+                                                      "mass_kg_per_m": 2e4,
+                                                      "polar_mass_kgm2_per_m": 3e5}}},
+        "track": [{"name": "T1", "structure": "none"}],
+        "train": [{"model": "ktx-power-car", "track": "T1", "speed_kmh": 200.0}],
+        "analysis": {"dt_s": 1e-3, "free_vibration_s": 0.0},
+    })
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    unit = system.units[0]
+    laws, _, _, Jo, _, blocks = unit_law(unit, system.newmark.c[1])
+    assert laws.n_wheels == 8
+    assert blocks.tolist() == [0, 2, 4, 6, 8]
+    assert law.wheel_blocks(Jo, 8, coupling=1e-7).tolist() == [0, 4, 8]

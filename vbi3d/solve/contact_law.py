@@ -31,9 +31,11 @@ Signatures
     ``tread`` True while its tread contact is closed.  Writes ``c`` (:data:`N_CORR`, the
     correction forces on the wheel along its vertical, lateral and longitudinal contact rows)
     and ``J`` (N_CORR x N_OBS, dc/dobs); ``work`` is scratch of 18 floats.
-``solve_unit(nw, obs0, Jo, par, tread, c, dc, tol, max_it, obs, phi, Jphi, A, R, work)``
+``solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R, work)``
     Newton's method on the corrections of one vehicle unit (``nw`` wheels) with its rails held
     (see its docstring): returns (residual at the start [N], iterations).
+``wheel_blocks(Jo, nw) -> blocks``
+    The groups of strongly coupled wheels that ``solve_unit`` solves together (set-up).
 
 The wheel's observations are linear in the vehicle's state (rows over [free DOFs, rail
 inputs] of displacements and velocities): gap_z and gap_y the wheel - rail relative
@@ -71,7 +73,7 @@ except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
 __all__ = ["hertz", "she_scale", "saturate", "flange", "wheel_law", "solve_unit",
-           "N_OBS", "N_PAR", "N_CORR"]
+           "wheel_blocks", "N_OBS", "N_PAR", "N_CORR"]
 
 # observations of one wheel (rows of the vehicle state)
 OBS_GAP_Z, OBS_RATE_Z, OBS_GAP_Y, OBS_FX, OBS_FY = 0, 1, 2, 3, 4
@@ -178,11 +180,11 @@ def flange(gap_y, gap_z, clearance, angle, k, out):
 @_jit
 def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
     """:func:`wheel_law` of wheel ``i`` (row of ``par``) on obs[o:o + N_OBS], writing
-    c[co:co + N_CORR]."""
+    c[co:co + N_CORR] and the rows co:co + N_CORR of J."""
     for a in range(N_CORR):
         c[co + a] = 0.0
         for b in range(N_OBS):
-            J[a, b] = 0.0
+            J[co + a, b] = 0.0
     gz, rz, gy = obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], obs[o + OBS_GAP_Y]
     fx, fy = obs[o + OBS_FX], obs[o + OBS_FY]
     kz, cz, G, mu = par[i, PAR_KZ], par[i, PAR_CZ], par[i, PAR_G], par[i, PAR_MU]
@@ -192,7 +194,7 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
         if G > 0.0:
             P, dP = hertz(delta, G)
             c[co + CORR_Z] = P - kz * delta
-            J[CORR_Z, OBS_GAP_Z] = kz - dP
+            J[co + CORR_Z, OBS_GAP_Z] = kz - dP
             normal, dn_dgz = P, -dP
         else:
             normal, dn_dgz = kz * delta, -kz
@@ -206,14 +208,14 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
             # correction F_sat - F_lin along the longitudinal and lateral rows
             c[co + CORR_X] = work[0] - fx
             c[co + CORR_Y] = work[1] - fy
-            J[CORR_X, OBS_FX] = work[2] - 1.0
-            J[CORR_X, OBS_FY] = work[3]
-            J[CORR_Y, OBS_FX] = work[4]
-            J[CORR_Y, OBS_FY] = work[5] - 1.0
-            J[CORR_X, OBS_GAP_Z] = work[6] * mu * dn_dgz
-            J[CORR_X, OBS_RATE_Z] = work[6] * mu * dn_drz
-            J[CORR_Y, OBS_GAP_Z] = work[7] * mu * dn_dgz
-            J[CORR_Y, OBS_RATE_Z] = work[7] * mu * dn_drz
+            J[co + CORR_X, OBS_FX] = work[2] - 1.0
+            J[co + CORR_X, OBS_FY] = work[3]
+            J[co + CORR_Y, OBS_FX] = work[4]
+            J[co + CORR_Y, OBS_FY] = work[5] - 1.0
+            J[co + CORR_X, OBS_GAP_Z] = work[6] * mu * dn_dgz
+            J[co + CORR_X, OBS_RATE_Z] = work[6] * mu * dn_drz
+            J[co + CORR_Y, OBS_GAP_Z] = work[7] * mu * dn_dgz
+            J[co + CORR_Y, OBS_RATE_Z] = work[7] * mu * dn_drz
     kf = par[i, PAR_KF]
     if kf > 0.0:
         beta = par[i, PAR_ANGLE]
@@ -222,10 +224,10 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
         if s != 0.0:
             c[co + CORR_Y] += work[8]
             c[co + CORR_Z] += work[9]
-            J[CORR_Y, OBS_GAP_Y] += work[10]
-            J[CORR_Y, OBS_GAP_Z] += work[11]
-            J[CORR_Z, OBS_GAP_Y] += work[12]
-            J[CORR_Z, OBS_GAP_Z] += work[13]
+            J[co + CORR_Y, OBS_GAP_Y] += work[10]
+            J[co + CORR_Y, OBS_GAP_Z] += work[11]
+            J[co + CORR_Z, OBS_GAP_Y] += work[12]
+            J[co + CORR_Z, OBS_GAP_Z] += work[13]
             if mu > 0.0:
                 # the linear lateral creep force along the face, upward: T_lin = Fy s cos beta,
                 # saturated at mu N_f, acting along (s cos beta, sin beta)
@@ -246,12 +248,12 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
                 dT_dgz = dT_dl * mu * dnf_dgz
                 c[co + CORR_Y] += s * cb * T
                 c[co + CORR_Z] += sn * T
-                J[CORR_Y, OBS_FY] += s * cb * dT_dfy
-                J[CORR_Y, OBS_GAP_Y] += s * cb * dT_dgy
-                J[CORR_Y, OBS_GAP_Z] += s * cb * dT_dgz
-                J[CORR_Z, OBS_FY] += sn * dT_dfy
-                J[CORR_Z, OBS_GAP_Y] += sn * dT_dgy
-                J[CORR_Z, OBS_GAP_Z] += sn * dT_dgz
+                J[co + CORR_Y, OBS_FY] += s * cb * dT_dfy
+                J[co + CORR_Y, OBS_GAP_Y] += s * cb * dT_dgy
+                J[co + CORR_Y, OBS_GAP_Z] += s * cb * dT_dgz
+                J[co + CORR_Z, OBS_FY] += sn * dT_dfy
+                J[co + CORR_Z, OBS_GAP_Y] += sn * dT_dgy
+                J[co + CORR_Z, OBS_GAP_Z] += sn * dT_dgz
 
 
 @_jit
@@ -299,29 +301,34 @@ def _solve_in_place(A, b, n, r0=0):
 
 
 @_jit
-def solve_unit(nw, obs0, Jo, par, tread, c, dc, tol, max_it, obs, phi, Jphi, A, R, work):
+def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R,
+               work):
     """Newton's method on the corrections of one vehicle unit with its rails held: the
     corrections ``c + dc`` that equal the law of the observations they produce,
     ``obs = obs0 + Jo dc`` (``obs0``: the observations at ``c``; ``Jo``: their response to the
     corrections through the unit's condensed step).  ``nw`` wheels; ``par`` (nw, N_PAR);
-    ``tread`` (nw,) its treads' contact; ``tol`` [N] on the residual.  Writes dc, returns the
-    residual max|c - law(obs0)| at the start [N] and the Newton iterations done (``max_it``:
-    not converged).  obs, phi, Jphi (N_CORR, N_OBS), A, R, work: scratch.
+    ``tread`` (nw,) its treads' contact; ``blocks``: the wheels' groups (wheel indices
+    blocks[k]:blocks[k + 1], from 0 to nw; :func:`wheel_blocks`); ``tol`` [N] on the residual.
+    Writes dc, returns the residual max|c - law(obs0)| at the start [N] and the Newton
+    iterations done (``max_it``: not converged).  obs, phi, Jphi (N_CORR nw, N_OBS), A, R,
+    work: scratch.
 
-    Each iteration solves first wheel by wheel, with Newton's matrix I - J_law J_o reduced to
-    its 3 x 3 block of the wheel: the wheels of a unit couple through its step by 1e-7 (the
-    two wheels of a wheelset, whose bounce and roll nearly cancel at the other wheel) to
-    1e-12 (another bogie), so the blocks converge as fast as the whole matrix at a tenth of
-    its cost; the residual is always that of the whole unit (every wheel's law at the
-    observations of all the corrections).  Should the residual not fall to a quarter in an
-    iteration, the remaining ones take the whole matrix."""
+    Each iteration solves first group by group, with Newton's matrix I - J_law J_o reduced to
+    its blocks: the wheels of a wheelset couple fully through its lateral, yaw and spin
+    freedoms, those of a bogie's two wheelsets by 1e-5, of different bogies by 1e-11, so the
+    blocks converge as fast as the whole matrix at a fraction of its cost; the residual is
+    always that of the whole unit (every wheel's law at the observations of all the
+    corrections).  Should the residual not fall to a quarter in an iteration, the remaining
+    ones take the whole matrix.  Newton's matrix is formed only when the residual is above
+    the tolerance (the last pass of a step only evaluates the law)."""
     nc = N_CORR * nw
     no = N_OBS * nw
     for a in range(nc):
         dc[a] = 0.0
     resid0 = 0.0
-    blocks = True
+    whole = False
     previous = 0.0
+    nb = blocks.shape[0] - 1
     for it in range(max_it):
         for k in range(no):
             acc = obs0[k]
@@ -331,39 +338,61 @@ def solve_unit(nw, obs0, Jo, par, tread, c, dc, tol, max_it, obs, phi, Jphi, A, 
             obs[k] = acc
         res = 0.0
         for i in range(nw):
-            _wheel_law_at(obs, N_OBS * i, par, i, tread[i], phi, N_CORR * i, Jphi, work)
             r0 = N_CORR * i
-            # the columns of Newton's matrix this iteration forms: the wheel's own, or all
-            b0, b1 = (r0, r0 + N_CORR) if blocks else (0, nc)
-            for a in range(N_CORR):
-                row = r0 + a
+            _wheel_law_at(obs, N_OBS * i, par, i, tread[i], phi, r0, Jphi, work)
+            for row in range(r0, r0 + N_CORR):
                 R[row] = c[row] + dc[row] - phi[row]
                 res = max(res, abs(R[row]))
-                # d R / d dc = I - Jphi Jo (the wheel's rows of Jo; most of Jphi is zero)
-                for b in range(b0, b1):
-                    A[row, b] = 0.0
-                for o in range(N_OBS):
-                    j = Jphi[a, o]
-                    if j != 0.0:
-                        k = N_OBS * i + o
-                        for b in range(b0, b1):
-                            A[row, b] -= j * Jo[k, b]
-                A[row, row] += 1.0
         if it == 0:
             resid0 = res
         if res <= tol:
             return resid0, it
-        if blocks and it > 0 and res > 0.25 * previous:
-            blocks = False  # the wheels couple more than the blocks allow: the whole matrix
-            previous = res
-            continue  # (the next iteration forms it at these corrections)
+        if not whole and it > 0 and res > 0.25 * previous:
+            whole = True  # the wheels couple more than the blocks allow: the whole matrix
         previous = res
-        if blocks:
-            for i in range(nw):
-                if not _solve_in_place(A, R, N_CORR, N_CORR * i):
-                    return resid0, max_it  # a singular Newton matrix: not converged
-        elif not _solve_in_place(A, R, nc):
-            return resid0, max_it
+        for k in range(1 if whole else nb):
+            w0, w1 = (0, nw) if whole else (blocks[k], blocks[k + 1])
+            b0, b1 = N_CORR * w0, N_CORR * w1
+            # d R / d dc = I - Jphi Jo over the group's columns (most of Jphi is zero)
+            for i in range(w0, w1):
+                for row in range(N_CORR * i, N_CORR * i + N_CORR):
+                    for b in range(b0, b1):
+                        A[row, b] = 0.0
+                    for o in range(N_OBS):
+                        j = Jphi[row, o]
+                        if j != 0.0:
+                            ko = N_OBS * i + o
+                            for b in range(b0, b1):
+                                A[row, b] -= j * Jo[ko, b]
+                    A[row, row] += 1.0
+            if not _solve_in_place(A, R, b1 - b0, b0):
+                return resid0, max_it  # a singular Newton matrix: not converged
         for a in range(nc):
             dc[a] -= R[a]
     return resid0, max_it
+
+
+def wheel_blocks(Jo, nw: int, coupling: float = 1e-3):
+    """The groups of wheels whose corrections :func:`solve_unit` solves together: contiguous
+    index ranges, as boundaries [0, ..., nw] (int64), such that two wheels in different
+    groups couple through ``Jo`` (N_OBS nw, N_CORR nw) by less than ``coupling`` times each
+    wheel's response to its own corrections (the wheels of a wheelset fall into one group).
+    Plain NumPy (set-up, not the step loop)."""
+    import numpy as np
+
+    if nw == 0:
+        return np.zeros(1, dtype=np.int64)
+    J = np.abs(np.asarray(Jo, dtype=float)[:N_OBS * nw, :N_CORR * nw])
+    S = J.reshape(nw, N_OBS, nw, N_CORR).max(axis=(1, 3))  # S[i, j]: obs of i, corr of j
+    own = np.maximum(np.diag(S), np.finfo(float).tiny)
+    strong = (S > coupling * own[:, None]) | (S.T > coupling * own[None, :])
+    bounds, i = [0], 0
+    while i < nw:
+        end = i
+        k = i
+        while k <= end:  # (a group grows to the last wheel any of its wheels couples to)
+            end = max(end, int(np.flatnonzero(strong[k]).max(initial=k)))
+            k += 1
+        bounds.append(end + 1)
+        i = end + 1
+    return np.array(bounds, dtype=np.int64)

@@ -200,7 +200,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
                 # the corrections of the nonlinear contacts as loads of the linear step
                 p0, hu = p0_lin.copy(), dict(hu_lin)
                 for k in law_units:
-                    _, D, E, _, _ = laws[k]
+                    _, D, E, *_ = laws[k]
                     hu[k] = hu_lin[k] + D @ corr[k]
                     p0[system.units[k].inputs] += E @ corr[k]
                 step_out = _coupled_step(system, a, nm, p0, hu, psi, R1, R2, r0, rd0, ra0,

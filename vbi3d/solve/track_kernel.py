@@ -259,11 +259,10 @@ def _zget(Zb, ip, p, q):
 
 @_njit
 def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, f, r0, rd0, ra0, in_vx, hu, Sx,
-               u, ud, ua, Ou, Ov, no, rl, rdl, u1, ud1, obs):
+               u, ud, ua, oc, ou, ov, no, rl, rdl, u1, ud1, obs):
     """A unit's wheel observations at the step's forces f: its rail motion B z = B y + D f,
-    its free DOFs (eq. 1 of system.py) and O_u [u, r] + O_v [u', r'] (rows over [free (padded),
-    rail])."""
-    nfm = Sx.shape[2]
+    its free DOFs (eq. 1 of system.py) and O_u [u, r] + O_v [u', r'] (sparse rows: columns
+    oc[e] of [free, rail], weights ou[e], ov[e])."""
     for a in range(nf):
         u1[a] = hu[o + a]
     for b in range(nr):
@@ -286,10 +285,12 @@ def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, f, r0, rd0, ra0, in
         ud1[a] = c1 * (u1[a] - u[o + a]) - c4 * ud[o + a] - c5 * ua[o + a]
     for k in range(no):
         s = 0.0
-        for a in range(nf):
-            s += Ou[e, k, a] * u1[a] + Ov[e, k, a] * ud1[a]
-        for b in range(nr):
-            s += Ou[e, k, nfm + b] * rl[b] + Ov[e, k, nfm + b] * rdl[b]
+        for a in range(oc.shape[2]):
+            col = oc[e, k, a]
+            if col < nf:
+                s += ou[e, k, a] * u1[col] + ov[e, k, a] * ud1[col]
+            else:
+                s += ou[e, k, a] * rl[col - nf] + ov[e, k, a] * rdl[col - nf]
         obs[k] = s
 
 
@@ -337,7 +338,8 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
             x_all, r_irr, rd_irr, ra_irr,
             u_nf, u_nr, u_dof, u_in, Kinv, Mff, Cff, Mrf, Crf, Bm, Sx, Hx, g_f, g_r, u_const,
             k_unit, k_in, k_one, k_k, k_c, k_G, k_wf, k_wr, k_open, want_open,
-            has_law, law_tol, l_nw, l_D, l_E, l_Jo, l_K, l_Ou, l_Ov, l_par, l_tread, l_scale,
+            has_law, law_tol, l_nw, l_D, l_E, l_Jo, l_K, l_oc, l_ou, l_ov, l_par, l_tread,
+            l_blk, l_nb, l_scale,
             LC, l_Jt,
             z, zd, za, u, ud, ua,
             hq, hqd, hqa, hu_out, hua, hP, hit, hlift, hgap, hrail):
@@ -403,7 +405,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
     l_u1, l_ud1 = np.empty(nfm), np.empty(nfm)
     l_obs0, l_obs = np.empty(nom), np.empty(nom)
     l_dc, l_phi, l_R = np.empty(ncm), np.empty(ncm), np.empty(ncm)
-    l_Jphi = np.empty((N_CORR, N_OBS))
+    l_Jphi = np.empty((ncm, N_OBS))
     l_A = np.empty((ncm, ncm))
     l_work = np.empty(18)
     for step in range(start, stop):
@@ -607,15 +609,15 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                 if nw == 0:
                     continue
                 _law_state(e, w, c0, c1, c4, c5, u_nf[e], u_nr[e], u_dof[e], u_in, By, D, f,
-                           r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua, l_Ou, l_Ov, N_OBS * nw,
+                           r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua, l_oc, l_ou, l_ov, N_OBS * nw,
                            l_rl, l_rdl, l_u1, l_ud1, l_obs0)
                 if jac_done[e] == 0:
                     _law_jacobian(e, w, u_nr[e], N_OBS * nw, N_CORR * nw, u_in, D, Gc, l_E,
                                   l_Jo, l_K, l_Jt)
                     jac_done[e] = 1
                 tol_e = law_tol * l_scale[e]
-                res0, its = solve_unit(nw, l_obs0, l_Jt[e], l_par[e], l_tread[e], LC[e], l_dc,
-                                       tol_e, MAX_NEWTON, l_obs, l_phi, l_Jphi, l_A, l_R,
+                res0, its = solve_unit(nw, l_obs0, l_Jt[e], l_par[e], l_tread[e],
+                                       l_blk[e, :l_nb[e] + 1], LC[e], l_dc, tol_e, MAX_NEWTON, l_obs, l_phi, l_Jphi, l_A, l_R,
                                        l_work)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step
@@ -882,30 +884,35 @@ def _units(system) -> dict:
 
 def _law_arrays(system, nfm: int, nrm: int) -> dict:
     """The units' nonlinear contacts (:mod:`vbi3d.solve.track_law`), padded: wheels, D, E, Jo,
-    K, the observation rows over [free (nfm), rail (nrm)], constants, treads, the residual's
+    K, the sparse observation rows (columns of [free, rail]), constants, treads, wheel groups
+    (blocks), the residual's
     force scale, the corrections LC (from the static start) and room for the Jacobians."""
     units = system.units
     vbi = system.analysis.interaction == "vbi"
     laws = [wheel_laws(u.model) if vbi else None for u in units]
     nwm = max([lw.n_wheels for lw in laws if lw is not None] + [1])
     K, nc, no = len(units), N_CORR * nwm, N_OBS * nwm
+    ow = max([lw.obs_width for lw in laws if lw is not None] + [1])
     out = {"has_law": any(lw is not None for lw in laws),
            "law_tol": law_tolerance(system.analysis),
            "l_nw": np.zeros(K, dtype=np.int64), "l_D": np.zeros((K, nfm, nc)),
            "l_E": np.zeros((K, nrm, nc)), "l_Jo": np.zeros((K, no, nc)),
-           "l_K": np.zeros((K, no, 3 * nrm)), "l_Ou": np.zeros((K, no, nfm + nrm)),
-           "l_Ov": np.zeros((K, no, nfm + nrm)), "l_par": np.zeros((K, nwm, N_PAR)),
-           "l_tread": np.zeros((K, nwm), dtype=np.bool_), "l_scale": np.ones(K),
+           "l_K": np.zeros((K, no, 3 * nrm)), "l_oc": np.zeros((K, no, ow), dtype=np.int64),
+           "l_ou": np.zeros((K, no, ow)), "l_ov": np.zeros((K, no, ow)),
+           "l_par": np.zeros((K, nwm, N_PAR)),
+           "l_tread": np.zeros((K, nwm), dtype=np.bool_),
+           "l_blk": np.zeros((K, nwm + 1), dtype=np.int64), "l_nb": np.zeros(K, dtype=np.int64),
+           "l_scale": np.ones(K),
            "LC": np.zeros((K, nc)), "l_Jt": np.zeros((K, no, nc))}
     for e, (unit, lw) in enumerate(zip(units, laws, strict=True)):
         if lw is None:
             continue
-        n, nr, nw = unit.model.n_dofs, unit.model.n_rail, lw.n_wheels
+        nw = lw.n_wheels
         out["l_nw"][e] = nw
-        out["l_Ou"][e, :N_OBS * nw, :n] = lw.Ou[:, :n]
-        out["l_Ou"][e, :N_OBS * nw, nfm:nfm + nr] = lw.Ou[:, n:]
-        out["l_Ov"][e, :N_OBS * nw, :n] = lw.Ov[:, :n]
-        out["l_Ov"][e, :N_OBS * nw, nfm:nfm + nr] = lw.Ov[:, n:]
+        kw = lw.obs_width
+        out["l_oc"][e, :N_OBS * nw, :kw] = lw.obs_cols
+        out["l_ou"][e, :N_OBS * nw, :kw] = lw.obs_u
+        out["l_ov"][e, :N_OBS * nw, :kw] = lw.obs_v
         out["l_par"][e, :nw] = lw.par
         out["l_scale"][e] = lw.scale
         c0 = np.asarray(getattr(unit, "_law_c0", np.zeros(0)), dtype=float).ravel()
@@ -920,7 +927,7 @@ def _law_into(out, e, unit, system) -> None:
     lw = track_law(unit, system.newmark, system.input_vx[unit.inputs])
     if lw is None:
         return
-    laws, D, E, Jo, tread, K = lw
+    laws, D, E, Jo, tread, K, blocks = lw
     n, nr, nw = unit.model.n_dofs, unit.model.n_rail, laws.n_wheels
     nc, no = N_CORR * nw, N_OBS * nw
     for name in ("l_D", "l_E", "l_Jo", "l_K"):
@@ -931,6 +938,8 @@ def _law_into(out, e, unit, system) -> None:
     out["l_K"][e, :no, :3 * nr] = K
     out["l_tread"][e] = False
     out["l_tread"][e, :nw] = tread
+    out["l_nb"][e] = len(blocks) - 1
+    out["l_blk"][e, :len(blocks)] = blocks
 
 
 def _unit_into(out, e, unit) -> None:
@@ -995,7 +1004,8 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
             arr["k_unit"], arr["k_in"], arr["k_one"], arr["k_k"], arr["k_c"], arr["k_G"],
             arr["k_wf"], arr["k_wr"], arr["k_open"], want,
             arr["has_law"], arr["law_tol"], arr["l_nw"], arr["l_D"], arr["l_E"], arr["l_Jo"],
-            arr["l_K"], arr["l_Ou"], arr["l_Ov"], arr["l_par"], arr["l_tread"], arr["l_scale"],
+            arr["l_K"], arr["l_oc"], arr["l_ou"], arr["l_ov"], arr["l_par"], arr["l_tread"],
+            arr["l_blk"], arr["l_nb"], arr["l_scale"],
             arr["LC"], arr["l_Jt"],
             z, zd, za, u, ud, ua,
             h.q, h.qd, h.qa, h.u, h.ua, h.P, h.iterations, h.lifted, h.gap, h.rail)

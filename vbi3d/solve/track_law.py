@@ -36,7 +36,7 @@ __all__ = ["track_law", "track_jacobian"]
 
 
 def track_law(unit, newmark, vx: np.ndarray):
-    """(laws, D, E, Jo, tread, K) of a unit's current contact set, K = [K_0 K_1 K_2]
+    """(laws, D, E, Jo, tread, K, blocks) of a unit's current contact set, K = [K_0 K_1 K_2]
     (5 n_wheels x 3 n_rail), or None without nonlinear contacts; ``vx`` [m/s] its inputs'
     speeds.  Cached on the unit per contact set."""
     c0, c1, *_ = newmark.c
@@ -46,7 +46,7 @@ def track_law(unit, newmark, vx: np.ndarray):
     cache = unit.__dict__.setdefault("_track_law_cache", {})
     key = tuple(unit.open_mask)
     if key not in cache:
-        laws, D, E, Jo, tread = base
+        laws, D, E, Jo, tread, blocks = base
         n = unit.model.n_dofs
         Q = laws.Ou[:, :n] + c1 * laws.Ov[:, :n]
         Sr, Sv, Sa = unit.S
@@ -56,7 +56,7 @@ def track_law(unit, newmark, vx: np.ndarray):
         K = np.hstack([Jr + c1 * Jv + c0 * Ja, (Jv + 2.0 * c1 * Ja) * vx, Ja * vx**2])
         if len(cache) > 64:
             cache.clear()
-        cache[key] = (laws, D, E, Jo, tread, np.ascontiguousarray(K))
+        cache[key] = (laws, D, E, Jo, tread, np.ascontiguousarray(K), blocks)
     return cache[key]
 
 

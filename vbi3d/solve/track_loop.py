@@ -221,7 +221,7 @@ def _integrate(system, h, progress):
                     for k in law_units}
             jac = {}  # the laws' Jacobians with each unit's rails free within the step
             for k in law_units:
-                _, _, Ek, Jo, _, K = laws[k]
+                _, _, Ek, Jo, _, K, _ = laws[k]
                 i = system.units[k].inputs
                 rows3 = np.concatenate([i, w + i, 2 * w + i])
                 jac[k] = track_jacobian(Jo, K, Ek, D[np.ix_(rows3, i)], Gc[np.ix_(i, rows3)])

@@ -41,6 +41,10 @@ class WheelLaws:
         (3 n_wheels, n + nr): the force rows of its corrections (z, y, x per wheel).
     Ou, Ov : numpy.ndarray
         (5 n_wheels, n + nr): the observations' rows over displacements and velocities.
+    obs_cols, obs_u, obs_v : numpy.ndarray
+        The same rows, sparse (a wheel's observations read two or three of the unit's
+        freedoms): per row the columns of [u_f, r] (int64; padding: column 0) and the weights
+        of the displacements and of the velocities (padding: 0), (5 n_wheels, width).
     par : numpy.ndarray
         (n_wheels, N_PAR) constants of the law.
     scale : float
@@ -54,6 +58,32 @@ class WheelLaws:
     Ov: np.ndarray
     par: np.ndarray
     scale: float
+    obs_cols: np.ndarray = None
+    obs_u: np.ndarray = None
+    obs_v: np.ndarray = None
+
+    def __post_init__(self):
+        if self.obs_cols is None:
+            self.obs_cols, self.obs_u, self.obs_v = sparse_rows(self.Ou, self.Ov)
+
+    @property
+    def obs_width(self) -> int:
+        """Entries per sparse observation row."""
+        return self.obs_cols.shape[1]
+
+
+def sparse_rows(Ou, Ov):
+    """(cols, u, v): the rows of Ou and Ov over their common non-zero columns, padded to the
+    longest row (at least one entry) with column 0 and weight 0."""
+    nz = (Ou != 0) | (Ov != 0)
+    width = max(1, int(nz.sum(axis=1).max(initial=0)))
+    cols = np.zeros((Ou.shape[0], width), dtype=np.int64)
+    u, v = np.zeros((Ou.shape[0], width)), np.zeros((Ou.shape[0], width))
+    for k in range(Ou.shape[0]):
+        j = np.flatnonzero(nz[k])
+        cols[k, :len(j)] = j
+        u[k, :len(j)], v[k, :len(j)] = Ou[k, j], Ov[k, j]
+    return cols, u, v
 
 
 _BY_MODEL: dict = {}
@@ -133,7 +163,9 @@ def _build(model):
 
 def unit_law(unit, c1: float):
     """The unit's law matrices for its current contact set (cached on the unit):
-    (laws, D, E, Jo, tread), or None when its model has no nonlinear contact."""
+    (laws, D, E, Jo, tread, blocks), or None when its model has no nonlinear contact;
+    ``blocks`` the groups of wheels Newton's method solves together
+    (:func:`vbi3d.solve.contact_law.wheel_blocks` of Jo)."""
     laws = wheel_laws(unit.model)
     if laws is None:
         return None
@@ -147,7 +179,7 @@ def unit_law(unit, c1: float):
         tread = np.array([j not in unit.open_mask for j in laws.z_contact], dtype=np.bool_)
         if len(cache) > 64:
             cache.clear()
-        cache[key] = (laws, D, E, Jo, tread)
+        cache[key] = (laws, D, E, Jo, tread, law.wheel_blocks(Jo, laws.n_wheels))
     return cache[key]
 
 
@@ -157,7 +189,7 @@ class Scratch:
     def __init__(self, nw: int):
         nc, no = law.N_CORR * max(nw, 1), law.N_OBS * max(nw, 1)
         self.dc, self.obs, self.phi = np.zeros(nc), np.zeros(no), np.zeros(nc)
-        self.Jphi = np.zeros((law.N_CORR, law.N_OBS))
+        self.Jphi = np.zeros((nc, law.N_OBS))
         self.A, self.R, self.work = np.zeros((nc, nc)), np.zeros(nc), np.zeros(18)
 
 
@@ -174,12 +206,13 @@ def law_tolerance(analysis) -> float:
     return 0.01 * analysis.tolerance
 
 
-def solve_law(laws: WheelLaws, obs0, Jo, tread, c, tol: float, scratch: Scratch):
+def solve_law(laws: WheelLaws, obs0, Jo, tread, blocks, c, tol: float, scratch: Scratch):
     """:func:`vbi3d.solve.contact_law.solve_unit` for a unit: (residual at the start [N],
     Newton iterations); the change of the corrections is in ``scratch.dc``."""
     s = scratch
-    return law.solve_unit(laws.n_wheels, obs0, Jo, laws.par, tread, c, s.dc, tol * laws.scale,
-                          MAX_NEWTON, s.obs, s.phi, s.Jphi, s.A, s.R, s.work)
+    return law.solve_unit(laws.n_wheels, obs0, Jo, laws.par, tread, blocks, c, s.dc,
+                          tol * laws.scale, MAX_NEWTON, s.obs, s.phi, s.Jphi, s.A, s.R,
+                          s.work)
 
 
 def law_pass(system, law_units, laws, jacobians, corr, u1, ud1, r, rd, tol: float,
@@ -188,17 +221,17 @@ def law_pass(system, law_units, laws, jacobians, corr, u1, ud1, r, rd, tol: floa
     observations at the state (u1, ud1 of the vehicles; r, rd under the inputs), Newton's
     method on its corrections with ``jacobians[k]`` (the observations' response), and
     ``corr[k]`` moved by the change where the residual exceeds ``tol`` times its wheel load.
-    ``laws[k]`` is :func:`unit_law`'s tuple (laws first, tread fifth).  Returns None when a
+    ``laws[k]`` is :func:`unit_law`'s tuple (laws first, tread fifth, blocks last).  Returns None when a
     unit's Newton did not converge, else whether every residual was within the tolerance (the
     corrections unchanged: the step has settled)."""
     settled = True
     for k in law_units:
         unit = system.units[k]
-        lw, tread = laws[k][0], laws[k][4]
+        lw, tread, blocks = laws[k][0], laws[k][4], laws[k][-1]
         f, i = unit.dofs, unit.inputs
         obs0 = (lw.Ou @ np.concatenate([u1[f], r[i]])
                 + lw.Ov @ np.concatenate([ud1[f], rd[i]]))
-        resid, its = solve_law(lw, obs0, jacobians[k], tread, corr[k], tol, scratch)
+        resid, its = solve_law(lw, obs0, jacobians[k], tread, blocks, corr[k], tol, scratch)
         if its >= MAX_NEWTON:
             return None
         if resid > tol * lw.scale:
@@ -219,7 +252,7 @@ def static_corrections(unit, u_f, r0, tol: float):
     c = np.zeros(laws.W.shape[0])
     s = Scratch(laws.n_wheels)
     tread = np.ones(laws.n_wheels, dtype=np.bool_)
-    _, its = solve_law(laws, obs0, Jo, tread, c, tol, s)
+    _, its = solve_law(laws, obs0, Jo, tread, law.wheel_blocks(Jo, laws.n_wheels), c, tol, s)
     if its >= MAX_NEWTON:
         raise RuntimeError(f"{unit.model.name}: no static equilibrium on the nonlinear contacts")
     c = s.dc.copy()[:len(c)]

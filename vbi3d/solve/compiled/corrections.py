@@ -42,14 +42,17 @@ def _add_delta(D, E, dc, nc, n, nr, o, orr, hu, Ph):
 
 
 @_njit
-def _observe(Ou, Ov, no, nmax, n, nr, o, orr, u1, ud1, r, rd, obs):
-    """A unit's wheel observations O_u [u, r] + O_v [u', r'] (rows over its free DOFs, padded
-    to nmax, then its rail inputs)."""
+def _observe(oc, ou, ov, no, n, o, orr, u1, ud1, r, rd, obs):
+    """A unit's wheel observations O_u [u, r] + O_v [u', r'], from their sparse rows: the
+    columns oc of [free DOFs (n), rail inputs] and the weights ou, ov (a wheel's observations
+    read two or three of the unit's freedoms)."""
     for k in range(no):
         acc = 0.0
-        for a in range(n):
-            acc += Ou[k, a] * u1[o + a] + Ov[k, a] * ud1[o + a]
-        for a in range(nr):
-            acc += Ou[k, nmax + a] * r[orr + a] + Ov[k, nmax + a] * rd[orr + a]
+        for a in range(oc.shape[1]):
+            col = oc[k, a]
+            if col < n:
+                acc += ou[k, a] * u1[o + col] + ov[k, a] * ud1[o + col]
+            else:
+                acc += ou[k, a] * r[orr + col - n] + ov[k, a] * rd[orr + col - n]
         obs[k] = acc
 

@@ -80,7 +80,7 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
                 # a contact state not in the tables (or too many stale ones): rebuild them
                 # from the states in use only, so their size stays bounded on a rough track
                 tables = _Tables(tables.nmax, tables.rmax, tables.w, tables.built,
-                                 tables.wmax, tables.c1)
+                                 tables.wmax, tables.c1, tables.owidth)
                 tables.laws = arr["tables"].laws
                 arr["tables"] = tables
                 arr["u_tab"] = np.array([tables.add(u) for u in system.units], dtype=np.int64)

@@ -77,8 +77,9 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     c_open, c_input = contacts.c_open, contacts.c_input
     has_law, law_tol, l_nw, l_off, l_scale, LC = (laws.has_law, laws.law_tol, laws.l_nw,
                                                   laws.l_off, laws.l_scale, laws.LC)
-    l_D, l_E, l_Jo, l_Ou, l_Ov = laws.l_D, laws.l_E, laws.l_Jo, laws.l_Ou, laws.l_Ov
-    l_par, l_tread = laws.l_par, laws.l_tread
+    l_D, l_E, l_Jo, l_oc, l_ou, l_ov = (laws.l_D, laws.l_E, laws.l_Jo, laws.l_oc, laws.l_ou,
+                                        laws.l_ov)
+    l_par, l_tread, l_blk, l_nb = laws.l_par, laws.l_tread, laws.l_blk, laws.l_nb
     Q, QD, QA, U, UD, UA, P = hist.Q, hist.QD, hist.QA, hist.U, hist.UD, hist.UA, hist.P
     ITER, LIFT, GAP, want_open = hist.ITER, hist.LIFT, hist.GAP, hist.want_open
     c0, c1, c2, c3, c4, c5 = c[0], c[1], c[2], c[3], c[4], c[5]
@@ -142,7 +143,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     l_c = np.zeros(ncw)  # (a unit's corrections, contiguous: solve_unit's one signature)
     l_obs = np.zeros(now)
     l_phi = np.zeros(ncw)
-    l_Jphi = np.zeros((N_CORR, N_OBS))
+    l_Jphi = np.zeros((ncw, N_OBS))
     l_A = np.zeros((ncw, ncw))
     l_R = np.zeros(ncw)
     l_work = np.zeros(18)
@@ -361,15 +362,15 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 nw = l_nw[t]
                 if nw == 0:
                     continue
-                _observe(l_Ou[t], l_Ov[t], N_OBS * nw, nmax, u_n[e], u_nr[e], u_off[e],
-                         r_off[e], u1, ud1, r, rd, obs0)
+                _observe(l_oc[t], l_ou[t], l_ov[t], N_OBS * nw, u_n[e], u_off[e], r_off[e],
+                         u1, ud1, r, rd, obs0)
                 lo = l_off[e]
                 tol_e = law_tol * l_scale[e]
                 for a in range(N_CORR * nw):
                     l_c[a] = LC[lo + a]
-                res0, its = solve_unit(nw, obs0, l_Jo[t], l_par[t], l_tread[t], l_c, l_dc,
-                                       tol_e, MAX_NEWTON, l_obs, l_phi, l_Jphi, l_A, l_R,
-                                       l_work)
+                res0, its = solve_unit(nw, obs0, l_Jo[t], l_par[t], l_tread[t],
+                                       l_blk[t, :l_nb[t] + 1], l_c, l_dc, tol_e, MAX_NEWTON,
+                                       l_obs, l_phi, l_Jphi, l_A, l_R, l_work)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step, res0
                 if res0 > tol_e:

@@ -198,7 +198,8 @@ def pack(system) -> dict:
     laws = [wheel_laws(u.model) if vbi else None for u in units]
     n_wheels = [lw.n_wheels if lw is not None else 0 for lw in laws]
     tables = _Tables(nmax, rmax, system.n_inputs, wmax=max(n_wheels + [1]),
-                     c1=system.newmark.c[1])
+                     c1=system.newmark.c[1],
+                     owidth=max([lw.obs_width for lw in laws if lw is not None] + [1]))
     tables.laws = vbi
     arrays = dict(
         u_n=np.array([u.model.n_dofs for u in units], dtype=np.int64),

@@ -129,10 +129,13 @@ class Laws(NamedTuple):
     l_D: np.ndarray  # (nT, nmax, 3 wm) D = K_hat^-1 W_f^T
     l_E: np.ndarray  # (nT, rmax, 3 wm) E = W_r^T - B D
     l_Jo: np.ndarray  # (nT, 5 wm, 3 wm) the observations' change per correction
-    l_Ou: np.ndarray  # (nT, 5 wm, nmax + rmax) observation rows over [u_f, r]
-    l_Ov: np.ndarray  # (nT, 5 wm, nmax + rmax) and over [u_f', r']
+    l_oc: np.ndarray  # (nT, 5 wm, ow) observation rows, sparse: columns of [u_f, r]
+    l_ou: np.ndarray  # (nT, 5 wm, ow) their weights over [u_f, r]
+    l_ov: np.ndarray  # (nT, 5 wm, ow) and over [u_f', r']
     l_par: np.ndarray  # (nT, wm, 7) the wheels' constants
     l_tread: np.ndarray  # (nT, wm) tread contact closed
+    l_blk: np.ndarray  # (nT, wm + 1) the groups of wheels Newton solves together
+    l_nb: np.ndarray  # (nT,) how many groups
     l_off: np.ndarray  # (nU,) the unit's first correction in LC
     l_scale: np.ndarray  # (nU,) largest static wheel load [N]: the residual's scale
     LC: np.ndarray  # (sum 3 n_wheels,) the corrections, carried from step to step

@@ -21,9 +21,10 @@ class _Tables:
     input b of the unit, w inputs in all); with creep dampers on the lateral inputs only, x is
     r and the lateral r'."""
 
-    def __init__(self, nmax, rmax, w, built=None, wmax=0, c1=0.0):
+    def __init__(self, nmax, rmax, w, built=None, wmax=0, c1=0.0, owidth=1):
         self.nmax, self.rmax, self.w = nmax, rmax, w
         self.wmax, self.c1 = max(wmax, 1), c1  # nonlinear contacts: wheels, Newmark's c1
+        self.owidth = max(owidth, 1)  # entries of a sparse observation row
         self.index = {}
         self.by_state = {}  # (model, contact set) -> entry: skips building and comparing
         self.entries = []
@@ -39,27 +40,33 @@ class _Tables:
 
     def _law_arrays(self, unit):
         """A state's nonlinear-contact matrices (:mod:`vbi3d.solve.wheels`), padded: D, E, Jo,
-        the observation rows over [free (nmax), rail], the wheels' constants and treads."""
-        nmax, rmax, wm = self.nmax, self.rmax, self.wmax
+        the sparse observation rows (columns of [free, rail], weights), the wheels' constants,
+        treads and groups."""
+        nmax, rmax, wm, ow = self.nmax, self.rmax, self.wmax, self.owidth
         nc, no = N_CORR * wm, N_OBS * wm
         out = dict(l_nw=np.zeros(1, dtype=np.int64), l_D=np.zeros((nmax, nc)),
                    l_E=np.zeros((rmax, nc)), l_Jo=np.zeros((no, nc)),
-                   l_Ou=np.zeros((no, nmax + rmax)), l_Ov=np.zeros((no, nmax + rmax)),
-                   l_par=np.zeros((wm, N_PAR)), l_tread=np.zeros(wm, dtype=np.bool_))
+                   l_oc=np.zeros((no, ow), dtype=np.int64), l_ou=np.zeros((no, ow)),
+                   l_ov=np.zeros((no, ow)), l_par=np.zeros((wm, N_PAR)),
+                   l_tread=np.zeros(wm, dtype=np.bool_),
+                   l_blk=np.zeros(wm + 1, dtype=np.int64), l_nb=np.zeros(1, dtype=np.int64))
         lw = unit_law(unit, self.c1) if unit is not None and self.laws else None
         if lw is None:
             return out
-        laws, D, E, Jo, tread = lw
+        laws, D, E, Jo, tread, blocks = lw
         n, nr, nw = unit.model.n_dofs, unit.model.n_rail, laws.n_wheels
         out["l_nw"][0] = nw
         out["l_D"][:n, :N_CORR * nw] = D
         out["l_E"][:nr, :N_CORR * nw] = E
         out["l_Jo"][:N_OBS * nw, :N_CORR * nw] = Jo
-        for name, rows in (("l_Ou", laws.Ou), ("l_Ov", laws.Ov)):
-            out[name][:N_OBS * nw, :n] = rows[:, :n]
-            out[name][:N_OBS * nw, nmax:nmax + nr] = rows[:, n:]
+        kw = laws.obs_width
+        out["l_oc"][:N_OBS * nw, :kw] = laws.obs_cols
+        out["l_ou"][:N_OBS * nw, :kw] = laws.obs_u
+        out["l_ov"][:N_OBS * nw, :kw] = laws.obs_v
         out["l_par"][:nw] = laws.par
         out["l_tread"][:nw] = tread
+        out["l_blk"][:len(blocks)] = blocks
+        out["l_nb"][0] = len(blocks) - 1
         return out
 
     def add(self, unit) -> int:
@@ -109,9 +116,10 @@ class _Tables:
     def arrays(self) -> dict:
         E = self.entries or [self._zero()]  # (no units: the kernel still wants the arrays)
         out = {name: np.stack([e[name] for e in E]) for name in
-               ("Uc", "KMC", "Gr", "Hm", "l_D", "l_E", "l_Jo", "l_Ou", "l_Ov", "l_par",
-                "l_tread")}
+               ("Uc", "KMC", "Gr", "Hm", "l_D", "l_E", "l_Jo", "l_oc", "l_ou", "l_ov",
+                "l_par", "l_tread", "l_blk")}
         out["l_nw"] = np.concatenate([e["l_nw"] for e in E])
+        out["l_nb"] = np.concatenate([e["l_nb"] for e in E])
         # rail-state width padded to a multiple of 8 (zero columns): no scalar remainder
         xw = max(8, (max(len(e["x_idx"]) for e in E) + 7) // 8 * 8)
         out["x_n"] = np.array([len(e["x_idx"]) for e in E], dtype=np.int64)
