@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import vbi3d.vehicle.templates  # noqa: F401 - registers the templates' parameter tables
 from vbi3d import schema
 from vbi3d.config import REQUIRED, InputError, Table, load_toml
 from vbi3d.post.report import to_toml
@@ -435,8 +436,7 @@ def test_nan_and_infinity_are_refused_in_every_number(observed):
 # -- the reference ---------------------------------------------------------------------------
 def test_docs_schema_md_is_the_generated_reference():
     """docs/schema.md is written by vbi3d.schema.markdown(): regenerate it with
-    ``python -c "from vbi3d.schema import markdown; open('docs/schema.md', 'w').write(markdown())"``
-    when the schema changes."""
+    ``vbi3d keys > docs/schema.md`` when the schema changes."""
     assert (ROOT / "docs/schema.md").read_text(encoding="utf-8") == schema.markdown()
 
 

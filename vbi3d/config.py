@@ -23,6 +23,9 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from vbi3d import schema as _schema
+from vbi3d.schema import REQUIRED, Computed
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
@@ -160,12 +163,6 @@ def _decode(raw: bytes, source: str) -> str:
                                      "text (save the file as UTF-8)") from None
 
 
-class _Required:
-    def __repr__(self) -> str:
-        return "REQUIRED"
-
-
-REQUIRED: Any = _Required()
 
 
 class _FromSchema:
@@ -236,8 +233,6 @@ class Table:
         self.path = path
         self._used: set[str] = set()
         if schema is not None and ":" not in schema:  # a file kind: the path says the table
-            from vbi3d import schema as _schema
-
             schema = _schema.resolve(schema, path) or f"{schema}:?{path}"
         self.schema = schema
         """Schema path of this table (``"scenario:bridge.beam"``), or None (no schema)."""
@@ -265,11 +260,7 @@ class Table:
         return self.data.keys()
 
     def _spec(self):
-        if self.schema is None:
-            return None
-        from vbi3d import schema as _schema
-
-        return _schema.spec(self.schema)
+        return None if self.schema is None else _schema.spec(self.schema)
 
     def _resolve(self, key: str, getter: str, default: Any, bounds: dict) -> Any:
         """The default and bounds in force: the reader's, else the schema's (a default the
@@ -277,8 +268,6 @@ class Table:
         spec = self._spec()
         k = spec.key(key) if spec is not None else None
         if default is FROM_SCHEMA:
-            from vbi3d.schema import Computed
-
             default = REQUIRED if k is None or isinstance(k.default, Computed) else k.default
             if isinstance(default, list | dict):
                 default = type(default)(default)
@@ -486,8 +475,6 @@ class Table:
     def _child(self, key: str, array: bool) -> str | None:
         if self.schema is None:
             return None
-        from vbi3d import schema as _schema
-
         return _schema.child(self.schema, key, array) or f"{self.schema}.?{key}"
 
     def any(self, key: str, default: Any = REQUIRED) -> Any:

@@ -15,19 +15,26 @@ parameter dataclass, :mod:`vbi3d.vehicle.params`, so those keys have one place t
 are dotted; an array of tables ends in ``[]`` (``train[]``), a table of named tables in ``*``
 (``bridge.modes.tracks.*``).  Units are SI (speed_kmh aside).
 
-:func:`markdown` writes the reference ``docs/schema.md``; ``vbi3d keys`` prints it.
+:func:`markdown` writes the reference ``docs/schema.md`` (``vbi3d keys > docs/schema.md``).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from dataclasses import dataclass
 from typing import Any
 
-from vbi3d.config import REQUIRED
+__all__ = ["Key", "Spec", "Computed", "KINDS", "REQUIRED", "spec", "tables", "register",
+           "child", "resolve", "unit_of", "markdown"]
 
-__all__ = ["Key", "Spec", "Computed", "KINDS", "spec", "tables", "child", "resolve", "markdown"]
+
+class _Required:
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Any = _Required()
+"""The default of a key that must be given (also :data:`vbi3d.config.REQUIRED`)."""
 
 KINDS = {
     "float": "number", "int": "integer", "bool": "boolean", "str": "string",
@@ -447,79 +454,38 @@ _SPECS: tuple[Spec, ...] = (
 )
 
 _TABLES: dict[str, Spec] = {s.path: s for s in _SPECS}
-_TEMPLATES_READ = False
 
-# unit of a template parameter from its name's suffix (the parameters carry their unit)
+# unit of a key from its name's suffix (template parameters carry their unit in their name)
 _SUFFIX_UNITS = (("_N_m_rad", "N m/rad"), ("_Nms_rad", "N m s/rad"), ("_kgm2", "kg m2"),
                  ("_N_m", "N/m"), ("_Ns_m", "N s/m"), ("_kg", "kg"), ("_m2", "m2"),
                  ("_hz", "Hz"), ("_Hz", "Hz"), ("_N", "N"), ("_m", "m"), ("_s", "s"),
                  ("_Pa", "Pa"), ("_rad", "rad"))
 
 
-def _unit_of(name: str) -> str:
+def unit_of(name: str) -> str:
+    """The SI unit a key's name ends in (``"k1z_N_m"`` -> ``"N/m"``), or ``""``."""
     for suffix, unit in _SUFFIX_UNITS:
         if name.endswith(suffix):
             return unit
     return ""
 
 
-def _template_specs() -> None:
-    """The ``parameters.<template>`` tables, from the templates' parameter dataclasses."""
-    global _TEMPLATES_READ
-    if _TEMPLATES_READ:
-        return
-    _TEMPLATES_READ = True
-    import types
-    import typing
-
-    from vbi3d.vehicle.templates import TEMPLATES
-
-    for name, tpl in sorted(TEMPLATES.items()):
-        hints = typing.get_type_hints(tpl.params)
-        keys = []
-        for f in dataclasses.fields(tpl.params):
-            tp = hints[f.name]
-            if typing.get_origin(tp) in (typing.Union, types.UnionType):
-                tp = [a for a in typing.get_args(tp) if a is not type(None)][0]
-            meta = f.metadata
-            if f.default is not dataclasses.MISSING:
-                default = f.default
-            elif f.default_factory is not dataclasses.MISSING:
-                default = f.default_factory()
-            else:
-                default = REQUIRED
-            positive = bool(meta.get("positive", False))
-            nonneg = not meta.get("signed", False) and not positive
-            kind = {float: "float", int: "int", bool: "bool", str: "str"}.get(tp, "floats")
-            bounds = {}
-            if kind in ("float", "floats"):
-                bounds = {"positive": positive, "nonnegative": nonneg}
-            elif kind == "int":
-                bounds = {"positive": positive}
-            elif kind == "str":
-                bounds = {"choices": meta.get("choices")}
-            if kind == "floats":
-                bounds["length"] = meta.get("length")
-            keys.append(Key(f.name, kind, _unit_of(f.name), meta.get("doc", ""), default,
-                            **bounds))
-        path = f"parameters.{name}:"
-        _TABLES[path] = Spec(path, tpl.doc.rstrip(".") or f"the parameters of {name}",
-                             tuple(keys))
+def register(table: Spec) -> None:
+    """Add a table whose keys are declared elsewhere: each vehicle template registers its
+    ``parameters.<template>:`` table from its parameter dataclass
+    (:func:`vbi3d.vehicle.templates.register_template`)."""
+    _TABLES[table.path] = table
 
 
 def tables() -> dict[str, Spec]:
-    """Every table of the schema by path (the templates' parameter tables included)."""
-    _template_specs()
+    """Every table of the schema by path (the templates' tables once
+    :mod:`vbi3d.vehicle.templates` is imported)."""
     return dict(_TABLES)
 
 
 def spec(path: str | None) -> Spec | None:
     """The table at schema path ``path``, or None."""
-    if path is None:
-        return None
-    if path.startswith("parameters.") and path not in _TABLES:
-        _template_specs()
-    return _TABLES.get(path)
+    return None if path is None else _TABLES.get(path)
 
 
 def child(parent: str | None, key: str, array: bool = False) -> str | None:
@@ -572,7 +538,7 @@ def _default_text(k: Key) -> str:
         return f'"{k.default}"'
     if isinstance(k.default, dict):
         return "empty"
-    if isinstance(k.default, list):
+    if isinstance(k.default, list | tuple):
         return "[" + ", ".join(f'"{v}"' if isinstance(v, str) else f"{v:g}"
                                for v in k.default) + "]"
     return f"{k.default:g}" if isinstance(k.default, float) else str(k.default)
@@ -614,6 +580,8 @@ def markdown(only: str | None = None) -> str:
              "reads a key.", ""]
     for prefix, title in _FILES:
         group = [s for s in specs if s.path.split(":")[0].split(".")[0] == prefix]
+        if prefix == "parameters":  # registered as the templates are imported: by name
+            group.sort(key=lambda s: s.path)
         if not group:
             continue
         lines += [f"## {title}", ""]

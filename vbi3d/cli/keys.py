@@ -19,6 +19,7 @@ def register(subparsers) -> None:
 
 
 def _keys(args) -> int:
+    import vbi3d.vehicle.templates  # noqa: F401 - registers the templates' parameter tables
     from vbi3d import schema
     from vbi3d.config import InputError, did_you_mean
 

@@ -26,13 +26,17 @@ per bogie, both sides together), as the sources give them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import types
+import typing
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from vbi3d.config import Table
+from vbi3d import schema
+from vbi3d.config import REQUIRED, Table
 from vbi3d.units import G
 
 from . import contact as _contact
@@ -73,9 +77,45 @@ def register_template(name: str, params: type) -> Callable:
 
     def deco(fn: Callable[..., VehicleModel]) -> Callable[..., VehicleModel]:
         TEMPLATES[name] = Template(name, params, fn, (fn.__doc__ or "").strip().split("\n")[0])
+        schema.register(_parameter_table(TEMPLATES[name]))
         return fn
 
     return deco
+
+
+def _parameter_table(t: Template) -> schema.Spec:
+    """The schema table ``parameters.<template>:``: one key per field of the parameter
+    dataclass, with the kind, default and bounds :func:`~vbi3d.vehicle.params.read_params`
+    reads it with (the field metadata: ``positive``, ``signed``, ``length``, ``choices``)."""
+    hints = typing.get_type_hints(t.params)
+    keys = []
+    for f in dataclasses.fields(t.params):
+        tp = hints[f.name]
+        if typing.get_origin(tp) in (typing.Union, types.UnionType):
+            tp = [a for a in typing.get_args(tp) if a is not type(None)][0]
+        meta = f.metadata
+        if f.default is not dataclasses.MISSING:
+            default = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        else:
+            default = REQUIRED
+        positive = bool(meta.get("positive", False))
+        nonneg = not meta.get("signed", False) and not positive
+        kind = {float: "float", int: "int", bool: "bool", str: "str"}.get(tp, "floats")
+        bounds: dict = {}
+        if kind in ("float", "floats"):
+            bounds = {"positive": positive, "nonnegative": nonneg}
+        elif kind == "int":
+            bounds = {"positive": positive}
+        elif kind == "str":
+            bounds = {"choices": meta.get("choices")}
+        if kind == "floats":
+            bounds["length"] = meta.get("length")
+        keys.append(schema.Key(f.name, kind, schema.unit_of(f.name), meta.get("doc", ""),
+                               default, **bounds))
+    return schema.Spec(f"parameters.{t.name}:", t.doc.rstrip(".") or f"parameters of {t.name}",
+                       tuple(keys))
 
 
 def build_vehicle(template: str, parameters: Table | dict | object, *, dimension: str = "3d",
