@@ -200,7 +200,7 @@ _SPECS: tuple[Spec, ...] = (
                       "output", (
         T("bridge", "the bridge"),
         TS("track", "the tracks on the bridge (default one track T1 on the axis)"),
-        TS("train", "the trains", None),
+        TS("train", "the trains (at least one)", None),
         T("irregularity", "the irregularity of every track without its own", None),
         T("analysis", "how to integrate", {}),
         T("output", "what to write", {}),
