@@ -213,3 +213,22 @@ def test_results_file_of_a_run_and_the_command(tmp_path, capsys):
     assert main(["check", str(path), "--lateral-load", "-5"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--lateral-load" in err and len(err.splitlines()) == 1
+
+
+def test_a_radius_is_shown_in_metres_and_a_deflection_in_mm():
+    """The check table and envelope plots show lengths of 10 m and more (a radius of
+    curvature, Table A2.8) in metres, deflections in mm; the data stay SI either way."""
+    from vbi3d.post import plots
+    from vbi3d.post.verdict import CheckTable, display, make_row
+
+    table = CheckTable(run_finished=True)
+    table.rows.append(make_row("deck horizontal radius", 2.0e4, 1.4e4, "m", bound="lower"))
+    table.rows.append(make_row("vertical deflection", 0.004, 0.05, "m"))
+    text = table.format()
+    radius = next(line for line in text.splitlines() if line.startswith("deck horizontal"))
+    deflection = next(line for line in text.splitlines() if line.startswith("vertical defl"))
+    assert "2e+04" in radius and "≥ 1.4e+04 m " in radius
+    assert " 4 " in deflection and " mm " in deflection
+    assert display("m", 1.4e4) == (1.0, "m") == plots.display("m", 1.4e4)
+    assert display("m", 0.05) == (1e3, "mm") == plots.display("m")
+    assert table.to_dict()["checks"][0]["value"] == 2.0e4

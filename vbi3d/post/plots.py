@@ -49,9 +49,12 @@ DISPLAY = {
 }
 
 
-def display(unit: str) -> tuple[float, str]:
-    """(factor, label) turning a value in the SI ``unit`` into display units."""
-    return DISPLAY.get(unit, (1.0, unit))
+def display(unit: str, magnitude: float | None = None) -> tuple[float, str]:
+    """(factor, label) turning a value in the SI ``unit`` into display units; lengths of
+    ``magnitude`` 10 m and more stay in metres (a radius of curvature)."""
+    from vbi3d.post.verdict import in_metres
+
+    return (1.0, "m") if in_metres(unit, magnitude) else DISPLAY.get(unit, (1.0, unit))
 
 
 def _pyplot():
@@ -459,18 +462,19 @@ def plot_envelope(env, folder: str | Path, *, fmt: str = "png", title: str = "")
     titles = {g[0]: g[1] for g in ENVELOPE_GROUPS} | {"other": "Other quantities"}
     out = []
     for group, cols in envelope_groups(env).items():
-        by_unit: dict = {}
+        by_unit: dict = {}  # (unit, display factor, label) -> columns
         for c in cols:
-            by_unit.setdefault(env.units[c], []).append(c)
+            unit = env.units[c]
+            by_unit.setdefault((unit, *display(unit, column_magnitude(env, c))), []).append(c)
         fig, axes = plt.subplots(len(by_unit), 1, figsize=(9, 2.6 * len(by_unit) + 1.0),
                                  sharex=True, squeeze=False)
-        for ax, (unit, names) in zip(axes[:, 0], by_unit.items(), strict=True):
-            k, lab = display(unit)
+        for ax, ((unit, k, lab), names) in zip(axes[:, 0], by_unit.items(), strict=True):
             for c in names:
                 y = k * np.asarray(env[c], dtype=float)
                 v, mean = _by_speed(speed, y)
                 (line,) = ax.plot(v, mean, "-" if seeds else ".-", lw=1.0, ms=4,
-                                  label=_column_label(c, unit))
+                                  label=_column_label(c, unit,
+                                                      magnitude=column_magnitude(env, c)))
                 if seeds:
                     ax.plot(speed, y, ".", ms=3, color=line.get_color(), alpha=0.5)
             _draw_limits(ax, env, speed, names, k)
@@ -483,7 +487,8 @@ def plot_envelope(env, folder: str | Path, *, fmt: str = "png", title: str = "")
 
 
 #: envelope columns checked as lower bounds (value >= limit)
-LOWER_BOUND_COLUMNS = ("check.wheel_load_in_tension", "check.first_lateral_frequency")
+LOWER_BOUND_COLUMNS = ("check.wheel_load_in_tension", "check.first_lateral_frequency",
+                       "check.deck_horizontal_radius")
 
 
 def envelope_limit(col: str, speed_kmh=None):
@@ -491,8 +496,9 @@ def envelope_limit(col: str, speed_kmh=None):
 
     Deck acceleration (EN 1990 A2.4.4.2.1, ballasted), car-body acceleration b_v (Table A2.9,
     very good), deck twist over 3 m (A2.4.4.2.2, by speed: an array over ``speed_kmh``),
-    dQ/Q0, Y/Q (Nadal), Sperling, N_MV, wheel lift, wheel loads in tension and the lateral
-    frequency, from the defaults of ``vbi3d check``; the columns of
+    dQ/Q0, Y/Q (Nadal), Sperling, N_MV, wheel lift, wheel loads in tension, the lateral
+    frequency and the horizontal rotation and radius (Table A2.8, single deck, by speed), from
+    the defaults of ``vbi3d check``; the columns of
     :data:`LOWER_BOUND_COLUMNS` pass at or above their limit.
     """
     from vbi3d.post import checks as ck
@@ -502,9 +508,15 @@ def envelope_limit(col: str, speed_kmh=None):
         return ck.COMFORT_LEVELS["very good"], "b_v very good, EN 1990 Table A2.9"
     if c.endswith("max_abs_az_m_s2") or c.startswith("check.deck_vertical_acceleration"):
         return ck.DECK_ACCELERATION_LIMITS["ballasted"], "ballasted, EN 1990 A2.4.4.2.1"
+    v = np.atleast_1d(np.asarray(speed_kmh if speed_kmh is not None else np.inf, float))
     if c.startswith("check.deck_twist"):
-        v = np.atleast_1d(np.asarray(speed_kmh if speed_kmh is not None else np.inf, float))
         return np.array([ck.twist_limit(x) for x in v]), "twist, EN 1990 A2.4.4.2.2"
+    if c.startswith("check.deck_horizontal_"):  # (Table A2.8, a single deck)
+        from vbi3d.post.deck import horizontal_limits
+
+        j = 0 if "rotation" in c else 1
+        return (np.array([horizontal_limits(x)[j] for x in v]),
+                "single deck, EN 1990 Table A2.8")
     table = (("wheel_unloading", 0.6, "dQ/Q0 0.6"),
              ("check.derailment_quotient", ck.nadal_limit(), "Nadal Y/Q"),
              ("check.sperling", 3.0, "Sperling 3.0"), ("check.en_12299", 2.0, "N_MV 2.0"),
@@ -551,9 +563,17 @@ def _by_speed(speed: np.ndarray, y: np.ndarray):
     return v, mean
 
 
-def _column_label(col: str, unit: str, *, with_unit: bool = True) -> str:
+def column_magnitude(env, col: str) -> float | None:
+    """The largest |value| of an envelope column (None when it has none): what
+    :func:`~vbi3d.post.verdict.display` needs to keep a radius in metres."""
+    y = np.abs(np.asarray(env[col], dtype=float))
+    return float(np.nanmax(y)) if np.isfinite(y).any() else None
+
+
+def _column_label(col: str, unit: str, *, with_unit: bool = True,
+                  magnitude: float | None = None) -> str:
     """``x10m.max_down_uz_m`` -> ``x10m max_down_uz [mm]``: the name without its unit suffix."""
-    k, lab = display(unit)
+    k, lab = display(unit, magnitude)
     base = col
     for suffix in ("_rad_s2", "_m_s2", "_kmh", "_rad", "_N", "_m", "_s", "_1"):
         if suffix in base:

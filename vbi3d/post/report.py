@@ -405,7 +405,7 @@ def _checks_block(rep: Report, result):
           "alpha = 1; 'vbi3d check' has the options).")
     rows = []
     for r in table.rows:
-        k, unit = display(r.unit)
+        k, unit = display(r.unit, r.limit)
         use = "inf" if not math.isfinite(r.utilisation) else f"{100 * r.utilisation:.0f}%"
         lim = ("≥ " if r.bound == "lower" else "") + _fmt(k * r.limit)
         rows.append([r.name, _fmt(k * r.value), lim, unit, use,
@@ -477,7 +477,7 @@ def _study_verdict(rep: Report, env, dynamic_limit=None) -> None:
         y = np.asarray(env[c], dtype=float)
         if not np.isfinite(y).any():
             continue
-        k, lab = display(env.units.get(c, ""))
+        k, lab = display(env.units.get(c, ""), float(np.nanmax(np.abs(y))))
         lim = envelope_limit(c, speed)
         if c.startswith("check.dynamic_effect") and dynamic_limit is not None:
             lim = dynamic_limit
@@ -551,7 +551,7 @@ def _study_modes(rep: Report, sc) -> None:
 
 
 def _envelope_blocks(rep: Report, env) -> None:
-    from vbi3d.post.plots import _column_label, display, envelope_groups
+    from vbi3d.post.plots import _column_label, column_magnitude, display, envelope_groups
 
     speed = np.asarray(env["speed_kmh"], dtype=float)
     rep.h2("Envelope peaks")
@@ -563,7 +563,7 @@ def _envelope_blocks(rep: Report, env) -> None:
                 continue
             low = c.split(".")[-1].startswith("min_")
             i = int(np.nanargmin(y) if low else np.nanargmax(y))
-            k, lab = display(env.units[c])
+            k, lab = display(env.units[c], float(np.nanmax(np.abs(y))))
             rows.append([group, _column_label(c, env.units[c], with_unit=False),
                          "min" if low else "max",
                          _fmt(k * y[i]), lab, _fmt(speed[i])])
@@ -572,16 +572,18 @@ def _envelope_blocks(rep: Report, env) -> None:
     rep.h2("Envelope")
     shown = [c for c in env.names if env[c].dtype.kind in "fiu" or c == "status"]
     header = []
+    factor = {}
     for c in shown:
-        k, lab = display(env.units.get(c, ""))
+        mag = column_magnitude(env, c) if env[c].dtype.kind in "fiu" else None
+        factor[c] = display(env.units.get(c, ""), mag)[0]
         header.append(c if c in ("speed_kmh", "seed", "status") else
-                      _column_label(c, env.units.get(c, "")))
+                      _column_label(c, env.units.get(c, ""), magnitude=mag))
     rows = []
     for i in range(len(env)):
         row = []
         for c in shown:
             v = env[c][i]
-            k, _ = display(env.units.get(c, ""))
+            k = factor[c]
             row.append(str(v) if env[c].dtype.kind not in "f" else
                        _fmt(v if c == "speed_kmh" else k * v))
         rows.append(row)

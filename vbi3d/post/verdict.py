@@ -82,9 +82,16 @@ def make_row(name, value, limit, unit, *, where="", source="", note="", bound="u
 _DISPLAY = {"m": (1e3, "mm"), "N": (1e-3, "kN"), "rad": (1e3, "mrad")}
 
 
-def display(unit: str) -> tuple[float, str]:
-    """Factor and unit shown in tables (mm, kN, mrad); SI stays in the data."""
-    return _DISPLAY.get(unit, (1.0, unit))
+def in_metres(unit: str, magnitude: float | None) -> bool:
+    """Whether a length is shown in metres rather than mm: from 10 m (a radius of curvature)."""
+    return (unit == "m" and magnitude is not None and math.isfinite(magnitude)
+            and abs(magnitude) >= 10.0)
+
+
+def display(unit: str, magnitude: float | None = None) -> tuple[float, str]:
+    """Factor and unit shown in tables (mm, kN, mrad); SI stays in the data.  Lengths of
+    ``magnitude`` 10 m and more stay in metres (:func:`in_metres`)."""
+    return (1.0, "m") if in_metres(unit, magnitude) else _DISPLAY.get(unit, (1.0, unit))
 
 
 def _pct(u: float) -> str:
@@ -147,7 +154,7 @@ class CheckTable:
                 "where")
         lines = [self.verdict, "", head, "-" * len(head)]
         for r in self.rows:
-            k, unit = display(r.unit)
+            k, unit = display(r.unit, r.limit)
             lim = ("≥ " if r.bound == "lower" else "") + f"{k * r.limit:.4g}"
             lines.append(f"{r.name:<40} {k * r.value:10.4g} {lim:>10} {unit:<6} "
                          f"{_pct(r.utilisation):>6}  {'pass' if r.passed else 'FAIL':<6}  "
