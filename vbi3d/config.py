@@ -15,6 +15,7 @@ Example
 
 from __future__ import annotations
 
+import copy
 import difflib
 import math
 import sys
@@ -178,18 +179,29 @@ _NO_BOUND = {"positive": False, "nonnegative": False, "minimum": None, "maximum"
              "choices": None, "length": None}
 
 
+_PARSED: dict = {}  # (path, mtime, size) -> parsed TOML: model files are read once per car
+
+
 def load_toml(path: str | Path) -> dict:
-    """Read a TOML file; a syntax error becomes an :class:`InputError` naming the file."""
+    """Read a TOML file; a syntax error becomes an :class:`InputError` naming the file.  The
+    parsed file is kept while the file is unchanged (a copy is returned: callers may edit it)."""
     path = Path(path)
     if path.is_dir():
         raise InputError(str(path), "", "is a directory, expected a TOML file")
     if not path.is_file():
         raise InputError(str(path), "", "file not found")
-    text = read_text(path, "TOML file")
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(str(path), "", f"not valid TOML: {exc}") from None
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _PARSED:
+        text = read_text(path, "TOML file")
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(str(path), "", f"not valid TOML: {exc}") from None
+        if len(_PARSED) >= 64:
+            _PARSED.clear()
+        _PARSED[key] = data
+    return copy.deepcopy(_PARSED[key])
 
 
 def _type_name(value: Any) -> str:

@@ -55,6 +55,23 @@ def list_models(kind: str | None = None) -> dict[str, list[str]]:
     return out
 
 
+_MODEL_FILES: dict = {}  # (folder, its mtime) -> {normalised name: path}
+
+
+def _model_files(folder: Path) -> dict:
+    """The model files of a folder by normalised name (read again when the folder changes)."""
+    try:
+        key = (folder, folder.stat().st_mtime_ns)
+    except OSError:
+        return {}
+    if key not in _MODEL_FILES:
+        files = {}
+        for f in sorted(folder.glob("*.toml")):
+            files.setdefault(_norm(f.stem), f)
+        _MODEL_FILES[key] = files
+    return _MODEL_FILES[key]
+
+
 def find_model(name_or_path: str | Path, kind: str | None = None) -> Path:
     """Path of a model file from its name (``models/trains`` first, then ``models/vehicles``)
     or from a path to a ``.toml`` file."""
@@ -65,9 +82,9 @@ def find_model(name_or_path: str | Path, kind: str | None = None) -> Path:
         return p
     kinds = ("trains", "vehicles") if kind is None else (kind,)
     for k in kinds:
-        for f in sorted((MODELS_DIR / k).glob("*.toml")):
-            if _norm(f.stem) == _norm(str(name_or_path)):
-                return f
+        f = _model_files(MODELS_DIR / k).get(_norm(str(name_or_path)))
+        if f is not None:
+            return f
     known = ", ".join(n for k in kinds for n in list_models(k)[k])
     where = " or ".join(f"models/{k}" for k in kinds)
     raise InputError("", "", f'no model "{name_or_path}" in {where} (known: {known})')

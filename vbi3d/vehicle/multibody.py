@@ -539,9 +539,10 @@ def _body_kinematics(body: Body, dimension: str) -> list[Row]:
 
 def _point_row(kin: list[Row], lever: Sequence[float], direction: str) -> Row:
     """Displacement of a point at ``lever`` along ``direction``: e.u + theta.(a x e)."""
-    e = np.array(_UNIT[direction])
-    a = np.asarray(lever, dtype=float)
-    g = np.concatenate([e, np.cross(a, e)])
+    e = _UNIT[direction]
+    a = [float(v) for v in lever]
+    # e, then a x e (written out: numpy's cross of two 3-vectors costs 30 times as much)
+    g = (*e, a[1] * e[2] - a[2] * e[1], a[2] * e[0] - a[0] * e[2], a[0] * e[1] - a[1] * e[0])
     row: Row = {}
     for comp, coeff in enumerate(g):
         if coeff != 0.0:

@@ -16,6 +16,7 @@ Field metadata understood here:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 from typing import Any
@@ -45,9 +46,14 @@ def _base(tp: Any) -> tuple[Any, bool]:
     return tp, False
 
 
+@functools.lru_cache(maxsize=64)
+def _hints(cls: type) -> dict:
+    return typing.get_type_hints(cls)  # (resolving the annotations costs more than the reading)
+
+
 def read_params(cls: type, table: Table) -> Any:
     """An instance of the frozen dataclass ``cls`` from ``table`` (unknown keys refused)."""
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     values = {}
     for f in dataclasses.fields(cls):
         tp, _optional = _base(hints[f.name])
