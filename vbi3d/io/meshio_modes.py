@@ -24,18 +24,26 @@ import numpy as np
 
 from vbi3d.config import InputError
 from vbi3d.io.modes import ModeSet, register_family, register_reader
+from vbi3d.schema_files import MODE_PREFIXES, entry
 
 __all__ = ["MODE_NAME", "meshio_formats", "read_meshio"]
 
 MODE_NAME = re.compile(
-    r"^(?:mode|eigenmode|eigen_mode|phi)[ _\-]?(\d+)(?:[ _\-](rotations?))?$", re.I
+    rf"^(?:{'|'.join(MODE_PREFIXES)})[ _\-]?(\d+)(?:[ _\-](rotations?))?$", re.I
 )
 """Point-data names accepted as mode shapes: group 1 is the mode number, group 2 a rotation."""
 
-_FREQ_KEYS = ("frequencies_hz", "frequencies", "frequency_hz", "freq_hz")
-_MASS_KEYS = ("modal_masses_kg", "modal_masses", "modal_mass_kg", "generalized_masses")
+
+
+def _names(path: str) -> tuple[str, ...]:  # an entry of the layout and its aliases
+    e = entry("modes.meshio", path)
+    return (e.path, *e.aliases)
+
+
+_FREQ_KEYS = _names("frequencies_hz")
+_MASS_KEYS = _names("modal_masses_kg")
 _DEFAULT_FORMAT = {".msh": "gmsh"}  # meshio would also consider ANSYS for .msh
-_ID_KEYS = ("node_id", "node_ids", "nastran:ref", "node_number")
+_ID_KEYS = _names("node_id")
 
 
 def _meshio():

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from vbi3d.config import InputError
+from vbi3d.schema_files import COMPONENTS
 
 __all__ = [
     "COMPONENTS",
@@ -34,8 +35,8 @@ __all__ = [
     "register_reader",
 ]
 
-COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
-"""Order of the shape components per node (the frame's DOF order)."""
+# COMPONENTS: the order of the shape components per node (the frame's DOF order), from the
+# mode files' schema (vbi3d.schema_files)
 
 READERS: dict[str, Callable[[Path], ModeSet]] = {}
 """Reader functions ``reader(path) -> ModeSet`` keyed by format name."""

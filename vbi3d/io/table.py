@@ -27,16 +27,21 @@ import numpy as np
 
 from vbi3d.config import InputError, read_text
 from vbi3d.io.modes import COMPONENTS, ModeSet, register_reader
+from vbi3d.schema_files import entries, entry, file_kind, required
 
 __all__ = ["read_csv", "read_npz", "write_csv_modes", "write_npz_modes"]
 
 
-_COLUMN = re.compile(r"^(ux|uy|uz|rx|ry|rz)_(\d+)$", re.I)
-_NODE_KEYS = ("node", "node_id", "id")
-_META = {"frequencies_hz": "frequencies", "modal_masses_kg": "modal_masses"}
+# the layouts' names (vbi3d.schema_files.MODES_CSV, MODES_NPZ)
+_COLUMN = re.compile(rf"^({'|'.join(COMPONENTS)})_(\d+)$", re.I)
+_NODE_KEYS = (entry("modes.csv", "node").path, *entry("modes.csv", "node").aliases)
+_XYZ = tuple(k for k in required("modes.csv") if k != _NODE_KEYS[0])  # the coordinates
+# comment key -> ModeSet field: frequencies_hz -> frequencies, modal_masses_kg -> modal_masses
+_META = {e.path: e.path.rsplit("_", 1)[0] for e in entries("modes.csv", what="comment")}
+_NPZ_ARRAYS = required("modes.npz")
 
 
-@register_reader("csv", extensions=(".csv",))
+@register_reader("csv", extensions=file_kind("modes.csv").extensions)
 def read_csv(path: Path) -> ModeSet:
     """Read a CSV table of nodal shapes (see the module docstring)."""
     src = str(path)
@@ -67,7 +72,7 @@ def read_csv(path: Path) -> ModeSet:
     if dup:
         raise InputError(src, "", f"column {dup[0]!r} appears twice in the header")
     node_col = next((header.index(k) for k in _NODE_KEYS if k in header), None)
-    missing = [c for c in "xyz" if c not in header]
+    missing = [c for c in _XYZ if c not in header]
     if node_col is None or missing:
         raise InputError(src, "", f"header must have columns node, x, y, z; got {rows[0]}")
     modes: dict[int, dict[str, int]] = {}
@@ -75,7 +80,7 @@ def read_csv(path: Path) -> ModeSet:
         m = _COLUMN.match(h)
         if m:
             modes.setdefault(int(m.group(2)), {})[m.group(1)] = i
-        elif i != node_col and h not in ("x", "y", "z"):
+        elif i != node_col and h not in _XYZ:
             raise InputError(
                 src,
                 "",
@@ -114,7 +119,7 @@ def read_csv(path: Path) -> ModeSet:
                     raise InputError(
                         src, "", f"data row {r + 1}, column {rows[0][c]!r}: not a number: {v!r}"
                     ) from None
-    if np.isnan(data[:, [node_col] + [header.index(c) for c in "xyz"]]).any():
+    if np.isnan(data[:, [node_col] + [header.index(c) for c in _XYZ]]).any():
         raise InputError(src, "", "every row needs node, x, y and z")
     shapes = np.zeros((len(body), ncomp, len(numbers)))
     for j, k in enumerate(numbers):
@@ -132,7 +137,7 @@ def read_csv(path: Path) -> ModeSet:
     ids = data[:, node_col]
     if np.any(ids != np.round(ids)):
         raise InputError(src, "", "node numbers must be integers")
-    xyz = data[:, [header.index(c) for c in "xyz"]]
+    xyz = data[:, [header.index(c) for c in _XYZ]]
     return ModeSet(
         ids.astype(int),
         xyz,
@@ -146,7 +151,7 @@ def read_csv(path: Path) -> ModeSet:
     )
 
 
-@register_reader("npz", extensions=(".npz",))
+@register_reader("npz", extensions=file_kind("modes.npz").extensions)
 def read_npz(path: Path) -> ModeSet:
     """Read an NPZ archive with the keys listed in the module docstring."""
     src = str(path)
@@ -155,13 +160,12 @@ def read_npz(path: Path) -> ModeSet:
     except Exception as exc:
         raise InputError(src, "", f"not a readable NPZ archive: {exc}") from None
     with z:
-        missing = [k for k in ("node_ids", "coordinates", "shapes") if k not in z.files]
+        missing = [k for k in _NPZ_ARRAYS if k not in z.files]
         if missing:
             raise InputError(
                 src,
                 "",
-                f"missing arrays {missing} (expected node_ids, "
-                f"coordinates, shapes; found {z.files})",
+                f"missing arrays {missing} (expected {', '.join(_NPZ_ARRAYS)}; found {z.files})",
             )
         get = {k: z[k] for k in z.files}
     sets = {k[4:]: v for k, v in get.items() if k.startswith("set_")}

@@ -17,6 +17,14 @@ import numpy as np
 
 from vbi3d.config import InputError
 from vbi3d.io.modes import ModeSet, register_reader
+from vbi3d.schema_files import entry, file_kind
+
+# the datasets read (vbi3d.schema_files.MODES_UFF): nodes from 2411 (or 15), modes from 55 of
+# analysis type 2 (normal mode)
+_NODES = entry("modes.uff", "2411.node_nums")
+_NODE_DATASETS = tuple(int(p.split(".")[0]) for p in (_NODES.path, *_NODES.aliases))
+_MODE_DATASET = int(entry("modes.uff", "55.analysis_type").path.split(".")[0])
+_NORMAL_MODE = entry("modes.uff", "55.analysis_type").choices[0]
 
 __all__ = ["read_uff", "write_uff_modes"]
 
@@ -31,7 +39,7 @@ def _pyuff():
     return pyuff
 
 
-@register_reader("uff", extensions=(".uff", ".unv"))
+@register_reader("uff", extensions=file_kind("modes.uff").extensions)
 def read_uff(path: Path) -> ModeSet:
     """Read nodes (2411 or 15) and normal modes (55) from a universal file."""
     pyuff = _pyuff()
@@ -42,8 +50,9 @@ def read_uff(path: Path) -> ModeSet:
         raise InputError(src, "", f"pyuff cannot read the file: {exc}") from None
     if isinstance(sets, dict):
         sets = [sets]
-    node_sets = [s for s in sets if s.get("type") in (2411, 15)]
-    modes = [s for s in sets if s.get("type") == 55 and s.get("analysis_type") == 2]
+    node_sets = [s for s in sets if s.get("type") in _NODE_DATASETS]
+    modes = [s for s in sets
+             if s.get("type") == _MODE_DATASET and s.get("analysis_type") == _NORMAL_MODE]
     if not node_sets:
         types = sorted({s.get("type") for s in sets})
         raise InputError(

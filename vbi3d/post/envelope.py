@@ -26,13 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
+from vbi3d.schema_files import COLUMN_UNITS
+
 __all__ = ["Envelope", "envelope_row", "seed_statistics", "static_response", "unit_of"]
 
-# Column-name endings and the units they stand for (longest first).
-_SUFFIX_UNITS = (
-    ("_rad_s2", "rad/s2"), ("_m_s2", "m/s2"), ("_kmh", "km/h"), ("_rad", "rad"),
-    ("_N", "N"), ("_m", "m"), ("_s", "s"), ("_1", "1"),
-)
+# Column-name endings and the units they stand for (longest first): the study's schema
+_SUFFIX_UNITS = COLUMN_UNITS
 
 # Quantities where small is unfavourable: their percentile is taken from below.
 LOWER_IS_WORSE = ("min_",)
@@ -234,11 +233,18 @@ class Envelope:
 
     @classmethod
     def read_hdf5(cls, path: str | Path) -> Envelope:
+        """Read a file written by :meth:`to_hdf5`; one without its ``columns`` attribute is an
+        :class:`~vbi3d.config.InputError` naming the file."""
         import json
 
         import h5py
 
+        from vbi3d.config import InputError
+
         with h5py.File(path, "r") as f:
+            if "columns" not in f.attrs:  # the column order (schema_files.ENVELOPE @columns)
+                raise InputError(str(path), "columns", "attribute missing: not an envelope "
+                                                       "written by 'vbi3d sweep'")
             names = json.loads(f.attrs["columns"])
             cols, units = {}, {}
             for k in names:

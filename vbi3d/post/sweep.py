@@ -51,6 +51,7 @@ import numpy as np
 
 from vbi3d.config import InputError
 from vbi3d.post.envelope import Envelope, _atomic, envelope_row, seed_statistics, static_response
+from vbi3d.schema_files import required
 from vbi3d.solve.output import OutputError, cause, check_folder, pid_alive, stale_part
 
 __all__ = ["Case", "StudyInUse", "SweepError", "Terminated", "parse_values", "scenario_hash",
@@ -487,8 +488,8 @@ class _Study:
         digest = self.digest
         meta = None
         if self.meta_path.is_file():
-            meta = json.loads(self.meta_path.read_text())
-            if meta.get("scenario_hash") != digest:
+            meta = _read_json(self.meta_path, "study file")
+            if meta.get("scenario_hash") != digest:  # (refused without one too)
                 if not force:
                     raise InputError(
                         str(self.meta_path), "scenario_hash",
@@ -525,8 +526,14 @@ class _Study:
                 rec = json.loads(p.read_text())
             except (OSError, ValueError):
                 continue  # unreadable: computed again
-            if rec.get("scenario_hash") == self.digest:
-                out[p.stem] = rec
+            if not isinstance(rec, dict) or rec.get("scenario_hash") != self.digest:
+                continue  # not a case of this study: computed again (the file replaced)
+            for key in _CASE_KEYS:  # a record of this study that lacks what _collect reads
+                if key not in rec:
+                    raise InputError(str(p), key, "missing: not a case record written by "
+                                                  "'vbi3d sweep' (remove the file to compute "
+                                                  "the case again)")
+            out[p.stem] = rec
         return out
 
     def save_case(self, case: Case, row: dict, summary: dict, wall: float, result=None,
@@ -537,6 +544,24 @@ class _Study:
                "row": row, "summary": summary, "wall_s": wall, "worker": worker or {}}
         text = json.dumps(rec, indent=1, allow_nan=True)
         _write_text(self.cases_dir / f"{case.key}.json", text)
+
+
+# what a case record must hold (the study's schema, vbi3d.schema_files.CASE)
+_CASE_KEYS = required("case")
+
+
+def _read_json(path: Path, what: str) -> dict:
+    """A JSON object from ``path``; anything else is an :class:`InputError` naming the file."""
+    from vbi3d.config import read_text
+
+    try:
+        data = json.loads(read_text(path, what))
+    except json.JSONDecodeError:
+        data = None
+    if not isinstance(data, dict):
+        raise InputError(str(path), "", f"not a {what} written by 'vbi3d sweep' (expected a "
+                                        "JSON object)")
+    return data
 
 
 def _write_text(path: Path, text: str) -> None:

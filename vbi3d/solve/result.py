@@ -372,12 +372,35 @@ def load(path: str | Path) -> Result:
     return result
 
 
-# dataset -> its unit, for the datasets every command may read
-_UNITS = {"time": "s", "bridge/modal/q": "kg^0.5 m", "bridge/modal/qa": "kg^0.5 m/s2",
-          "bridge/modal/frequencies_hz": "Hz", "contact/vertical": "N",
-          "contact/static_vertical": "N"}
-_SECTION_UNITS = {"uz": "m", "uy": "m", "rx": "rad", "az": "m/s2", "ay": "m/s2",
-                  "arx": "rad/s2"}
+def _layout():
+    """What :func:`validate` expects, from the results file's schema
+    (:data:`vbi3d.schema_files.RESULTS`): the unit of every dataset whose unit is checked, by
+    path, with the section histories apart (by name, in order), and the accepted statuses."""
+    from vbi3d import schema_files as sf
+
+    sec = "bridge/sections/<section>/"
+    checked = [e for e in sf.entries("results", what="dataset") if e.checked]
+    units = {e.path: e.unit for e in checked if "<" not in e.path}
+    sections = {e.path[len(sec):]: e.unit for e in checked if e.path.startswith(sec)}
+    dims = [(re.compile(re.sub(r"<[^>]+>", "[^/]+", e.path)), sf.dims(e.shape))
+            for e in sf.entries("results", what="dataset")]
+    like = {shape: [e.path for e in sf.entries("results", what="dataset")
+                    if sf.dims(e.shape) == shape and e.path != first]
+            for shape, first in ((("n", "m"), "bridge/modal/q"), (("n", "w"), "contact/vertical"))}
+    return (units, sections, sf.entry("results", "@status").choices, dims, like[("n", "m")],
+            like[("n", "w")])
+
+
+# dataset -> its unit, for the datasets every command may read (checked on load); the
+# accepted statuses; the symbols of each dataset's shape (("n", "m") for (n, m)); the other
+# modal histories (n, m) and wheel histories (n, w)
+_UNITS, _SECTION_UNITS, _STATUSES, _DIMS, _MODAL, _WHEELS = _layout()
+
+
+def _ndim_rows(key: str, n: int | None) -> tuple[int, int | None]:
+    """The rank of dataset ``key`` and its length (n for a time history, else None)."""
+    d = next(d for pattern, d in _DIMS if pattern.fullmatch(key))
+    return len(d), (n if d[:1] == ("n",) else None)
 
 
 def validate(result: Result, source: str = "<result>") -> None:
@@ -411,6 +434,9 @@ def validate(result: Result, source: str = "<result>") -> None:
             unit(key, _UNITS[key])
         return arr
 
+    def arr(key, n=None):  # a dataset of the rank (and, for a history, length) the schema says
+        return get(key, *_ndim_rows(key, n))
+
     def unit(key, expected):  # "1" (or none): a file written without units, taken as SI
         have = result.units.get(key, "1")
         if have not in ("1", expected):
@@ -424,15 +450,16 @@ def validate(result: Result, source: str = "<result>") -> None:
             node = node[part]
         return True
 
-    time = get("time", 1)
+    time = arr("time")
     n = len(time)
     if n == 0:
         fail("time", "is empty: the run kept no step")
     if time.dtype.kind not in "fi" or (n > 1 and not np.all(np.diff(time) > 0)):
         fail("time", "must be increasing times [s]")
     status = result.attrs.get("status")
-    if status not in ("finished", "failed", "interrupted"):
-        fail("status", f"attribute is {status!r}, expected finished, failed or interrupted")
+    if status not in _STATUSES:
+        fail("status", f"attribute is {status!r}, expected {', '.join(_STATUSES[:-1])} or "
+                       f"{_STATUSES[-1]}")
     import json
 
     for key, kind in (("scenario", dict), ("warnings", list)):  # JSON the commands decode
@@ -448,11 +475,11 @@ def validate(result: Result, source: str = "<result>") -> None:
     if not isinstance(dt, int | float | np.number) or not float(dt) > 0:
         fail("dt_s", f"attribute is {dt}, expected the time step [s]")
     if has("bridge/modal/q"):  # (optional: a file of section histories only is checked too)
-        m = get("bridge/modal/q", 2, n).shape[1]
-        for key in ("bridge/modal/qd", "bridge/modal/qa"):
-            if has(key) and get(key, 2, n).shape[1] != m:
+        m = arr("bridge/modal/q", n).shape[1]
+        for key in _MODAL:
+            if has(key) and arr(key, n).shape[1] != m:
                 fail(key, f"expected {m} modes like bridge/modal/q")
-        if has("bridge/modal/frequencies_hz") and len(get("bridge/modal/frequencies_hz", 1)) != m:
+        if has("bridge/modal/frequencies_hz") and len(arr("bridge/modal/frequencies_hz")) != m:
             fail("bridge/modal/frequencies_hz", f"expected {m} frequencies like bridge/modal/q")
     sections = get("bridge/sections")
     if not isinstance(sections, dict) or not sections:
@@ -460,19 +487,19 @@ def validate(result: Result, source: str = "<result>") -> None:
     for name in sections:
         base = f"bridge/sections/{name}"
         for key, expected in _SECTION_UNITS.items():
-            get(f"{base}/{key}", 1, n)
+            arr(f"{base}/{key}", n)
             unit(f"{base}/{key}", expected)
         if np.asarray(get(f"{base}/x_m")).size != 1:
             fail(f"{base}/x_m", "expected one position [m]")
     if has("contact/vertical"):
-        w = get("contact/vertical", 2, n).shape[1]
-        if len(get("contact/static_vertical", 1)) != w:
+        w = arr("contact/vertical", n).shape[1]
+        if len(arr("contact/static_vertical")) != w:
             fail("contact/static_vertical", f"expected {w} wheels like contact/vertical")
-        for key in ("lifted", "gap", "x"):
-            if has(f"contact/{key}") and get(f"contact/{key}", 2, n).shape[1] != w:
-                fail(f"contact/{key}", f"expected {w} wheels like contact/vertical")
+        for key in _WHEELS:
+            if has(key) and arr(key, n).shape[1] != w:
+                fail(key, f"expected {w} wheels like contact/vertical")
     if has("solver/iterations"):
-        get("solver/iterations", 1, n)
+        arr("solver/iterations", n)
     for unit, groups in (result.data.get("vehicles") or {}).items():
         for group in ("displacement", "acceleration"):
             for dof in (groups.get(group) or {}) if isinstance(groups, dict) else ():
