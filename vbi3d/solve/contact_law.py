@@ -36,6 +36,8 @@ Signatures
     (see its docstring): returns (residual at the start [N], iterations).
 ``wheel_blocks(Jo, nw) -> blocks``
     The groups of strongly coupled wheels that ``solve_unit`` solves together (set-up).
+``accept_law_change(res_pass, dc_pass, dc_prev, tol, law_tol) -> bool``
+    Whether a step keeps a pass's corrections without coupling the bridge again.
 
 The wheel's observations are linear in the vehicle's state (rows over [free DOFs, rail
 inputs] of displacements and velocities): gap_z and gap_y the wheel - rail relative
@@ -73,7 +75,8 @@ except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
 __all__ = ["hertz", "she_scale", "saturate", "flange", "wheel_law", "solve_unit",
-           "wheel_blocks", "N_OBS", "N_PAR", "N_CORR"]
+           "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR",
+           "N_CORR"]
 
 # observations of one wheel (rows of the vehicle state)
 OBS_GAP_Z, OBS_RATE_Z, OBS_GAP_Y, OBS_FX, OBS_FY = 0, 1, 2, 3, 4
@@ -370,6 +373,23 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
         for a in range(nc):
             dc[a] -= R[a]
     return resid0, max_it
+
+
+@_jit
+def accept_law_change(res_pass, dc_pass, dc_prev, tol, law_tol):
+    """Whether a step may keep a pass's corrections without coupling the bridge again.
+
+    After a pass, each unit's corrections moved by dc (Newton's method with its rails held);
+    the bridge's answer to them would move the rails and leave a law residual of about
+    rho |dc|, rho = this pass's residual / the previous pass's change (the bridge's compliance
+    against the wheels', 1e-4 to 1e-3).  The changes are kept as they are when both
+    tolerances hold without that answer: the rail forces move by at most ``tol`` (the
+    wheel-rail loop's tolerance) of the wheel load, and rho |dc| is a tenth of ``law_tol``.
+    All arguments relative to a unit's largest static wheel load; ``dc_prev`` 0 (the first
+    pass): never."""
+    if dc_prev <= 0.0:
+        return False
+    return dc_pass <= tol and res_pass / dc_prev * dc_pass <= 0.1 * law_tol
 
 
 def wheel_blocks(Jo, nw: int, coupling: float = 1e-3):

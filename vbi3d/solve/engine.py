@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vbi3d.solve.contact_law import accept_law_change
 from vbi3d.solve.contact_set import law_failed, update_contacts
 from vbi3d.solve.divergence import mode_scales, stop_if_bad
 from vbi3d.solve.kernel import error_estimate
@@ -196,6 +197,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
             laws = {k: unit_law(system.units[k], c1) for k in law_units}
             jacobians = {k: laws[k][3] for k in law_units}  # (the rails held)
             q_guess = q + nm.dt * qd + 0.5 * nm.dt**2 * qa
+            dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
             for _pass in range(MAX_LAW_PASSES):
                 # the corrections of the nonlinear contacts as loads of the linear step
                 p0, hu = p0_lin.copy(), dict(hu_lin)
@@ -215,6 +217,18 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
                     return law_failed(h, system, step)
                 if settled:
                     break
+                if accept_law_change(scratch.res_pass, scratch.dc_pass, dc_prev, a.tolerance,
+                                     law_tol):
+                    # the changes kept with the rails held: the vehicles and the rail forces
+                    # move by D dc and E dc, the bridge within the tolerance
+                    u1, P = u1.copy(), P.copy()
+                    for k, dc in scratch.changes.items():
+                        _, D, E, *_ = laws[k]
+                        u1[system.units[k].dofs] += D @ dc
+                        P[system.units[k].inputs] += E @ dc
+                    ud1, ua1 = nm.update(u1, u, ud, ua)
+                    break
+                dc_prev = scratch.dc_pass
                 q_guess = q1
             else:
                 return law_failed(h, system, step)

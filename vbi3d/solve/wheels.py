@@ -191,6 +191,9 @@ class Scratch:
         self.dc, self.obs, self.phi = np.zeros(nc), np.zeros(no), np.zeros(nc)
         self.Jphi = np.zeros((nc, law.N_OBS))
         self.A, self.R, self.work = np.zeros((nc, nc)), np.zeros(nc), np.zeros(18)
+        # the last law_pass: its largest residual and change (relative to the wheel load)
+        # and each unit's change of its corrections
+        self.res_pass, self.dc_pass, self.changes = 0.0, 0.0, {}
 
 
 MAX_LAW_PASSES = 20  # couplings of one step before the law is declared not converged
@@ -223,8 +226,10 @@ def law_pass(system, law_units, laws, jacobians, corr, u1, ud1, r, rd, tol: floa
     ``corr[k]`` moved by the change where the residual exceeds ``tol`` times its wheel load.
     ``laws[k]`` is :func:`unit_law`'s tuple (laws first, tread fifth, blocks last).  Returns None when a
     unit's Newton did not converge, else whether every residual was within the tolerance (the
-    corrections unchanged: the step has settled)."""
+    corrections unchanged: the step has settled).  ``scratch`` keeps the pass's largest
+    residual and change and the changes (see :class:`Scratch`)."""
     settled = True
+    scratch.res_pass, scratch.dc_pass, scratch.changes = 0.0, 0.0, {}
     for k in law_units:
         unit = system.units[k]
         lw, tread, blocks = laws[k][0], laws[k][4], laws[k][-1]
@@ -234,9 +239,13 @@ def law_pass(system, law_units, laws, jacobians, corr, u1, ud1, r, rd, tol: floa
         resid, its = solve_law(lw, obs0, jacobians[k], tread, blocks, corr[k], tol, scratch)
         if its >= MAX_NEWTON:
             return None
+        scratch.res_pass = max(scratch.res_pass, resid / lw.scale)
         if resid > tol * lw.scale:
             settled = False
-            corr[k] = corr[k] + scratch.dc[:len(corr[k])]
+            dc = scratch.dc[:len(corr[k])].copy()
+            corr[k] = corr[k] + dc
+            scratch.changes[k] = dc
+            scratch.dc_pass = max(scratch.dc_pass, float(np.abs(dc).max()) / lw.scale)
     return settled
 
 

@@ -27,7 +27,14 @@ from vbi3d.solve.compiled.vehicles import (
     _unit_histories,
     _vehicle_update,
 )
-from vbi3d.solve.contact_law import N_CORR, N_OBS, _solve_in_place, hertz, solve_unit
+from vbi3d.solve.contact_law import (
+    N_CORR,
+    N_OBS,
+    _solve_in_place,
+    accept_law_change,
+    hertz,
+    solve_unit,
+)
 from vbi3d.solve.wheels import MAX_LAW_PASSES, MAX_NEWTON
 
 __all__ = ["error_estimate", "FINISHED", "CONTACT_CHANGED", "NOT_CONVERGED", "LAW_FAILED"]
@@ -213,6 +220,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                     _add_correction(l_D[t], l_E[t], LC, l_off[e], nc, u_n[e], u_nr[e],
                                     u_off[e], r_off[e], hu, Ph)
         settled = False
+        dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
         for _law_pass in range(MAX_LAW_PASSES):  # (one pass without nonlinear contacts)
             Pmax0 = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc,
                                  au[n_au:], nU - n_au)
@@ -355,8 +363,10 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 break
             # the nonlinear contacts: the residual of each unit's law at this state, and
             # Newton's corrections with its rails held; the step is coupled again until every
-            # residual is within the tolerance
+            # residual is within the tolerance, or the bridge's answer to the changes would be
+            # (accept_law_change)
             settled = True
+            res_pass, dc_pass = 0.0, 0.0
             for e in range(nU):
                 t = u_tab[e]
                 nw = l_nw[t]
@@ -373,15 +383,31 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                                        l_obs, l_phi, l_Jphi, l_A, l_R, l_work)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step, res0
+                res_pass = max(res_pass, res0 / l_scale[e])
                 if res0 > tol_e:
                     settled = False
                     nc = N_CORR * nw
+                    big = 0.0
                     for a in range(nc):
                         LC[lo + a] += l_dc[a]
+                        big = max(big, abs(l_dc[a]))
+                    dc_pass = max(dc_pass, big / l_scale[e])
                     _add_delta(l_D[t], l_E[t], l_dc, nc, u_n[e], u_nr[e], u_off[e], r_off[e],
                                hu, Ph)
+                    # (the state with the rails held: kept if the changes are accepted, else
+                    # the next pass recomputes u1 and Pc)
+                    _add_delta(l_D[t], l_E[t], l_dc, nc, u_n[e], u_nr[e], u_off[e], r_off[e],
+                               u1, Pc)
             if settled:
                 break
+            if accept_law_change(res_pass, dc_pass, dc_prev, tol, law_tol):
+                for k in range(d):  # the vehicles' rates at the accepted state
+                    du = u1[k] - U[step - 1, k]
+                    ud1[k] = c1 * du - c4 * UD[(step - 1) & 1, k] - c5 * UA[step - 1, k]
+                    ua1[k] = c0 * du - c2 * UD[(step - 1) & 1, k] - c3 * UA[step - 1, k]
+                settled = True
+                break
+            dc_prev = dc_pass
         if not settled:
             return LAW_FAILED, step, 0.0
         # one-sided contacts: open in tension, close on penetration
