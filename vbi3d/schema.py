@@ -15,7 +15,9 @@ parameter dataclass, :mod:`vbi3d.vehicle.params`, so those keys have one place t
 are dotted; an array of tables ends in ``[]`` (``train[]``), a table of named tables in ``*``
 (``bridge.modes.tracks.*``).  Units are SI (speed_kmh aside).
 
-:func:`markdown` writes the reference ``docs/schema.md`` (``vbi3d keys > docs/schema.md``).
+The files that are not TOML tables (results, study folders, mode files) are declared in
+:mod:`vbi3d.schema_files`; :func:`markdown` writes both into the reference ``docs/schema.md``
+(``vbi3d keys > docs/schema.md``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from typing import Any
+
+from vbi3d import schema_files
 
 __all__ = ["Key", "Spec", "Computed", "KINDS", "REQUIRED", "spec", "tables", "register",
            "child", "resolve", "unit_of", "markdown"]
@@ -568,16 +572,56 @@ def _heading(path: str) -> str:
     return f"`{kind}` `[{table}]`" if table else f"`{kind}` (top level)"
 
 
+def _required_text(e: schema_files.Entry) -> str:
+    if e.required is True:
+        return "yes"
+    return f"with `{e.required}`" if e.required else "–"
+
+
+def _file_markdown(f: schema_files.FileKind) -> list[str]:
+    """The reference of one file kind: its entries as a table, then its rules."""
+    lines = [f"## {f.title}", "", f.doc[:1].upper() + f.doc[1:] + ".", ""]
+    if f.files:
+        lines += [f"Files: {f.files}.", ""]
+    if f.extensions:
+        lines += [f"File names end in {', '.join(f'`{x}`' for x in f.extensions)}.", ""]
+    written = any(e.written for e in f.entries)
+    head = ["entry", "what", "shape", "type", "unit", "required"] + (["written"] if written
+                                                                   else []) + ["meaning"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in f.entries:
+        doc = e.doc
+        if e.aliases:
+            doc += "; also read as " + ", ".join(f"`{a}`" for a in e.aliases)
+        if e.choices:
+            doc += "; one of " + ", ".join(f"`{c}`" for c in e.choices)
+        cells = [f"`{e.path}`", e.what, e.shape or "–", e.kind, e.unit or "–",
+                 _required_text(e)] + ([e.written or "–"] if written else []) + [doc]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    lines.append("")
+    for note in f.notes:
+        lines += [note, ""]
+    return lines
+
+
 def markdown(only: str | None = None) -> str:
-    """The key reference (``docs/schema.md``): one table per schema table.  ``only`` keeps the
-    tables whose schema path starts with it (``"scenario:bridge"``)."""
+    """The key reference (``docs/schema.md``): one table per schema table, then one per file
+    kind of :mod:`vbi3d.schema_files`.  ``only`` keeps the tables whose schema path starts with
+    it (``"scenario:bridge"``), or the file kinds it names (``"results"``, ``"modes"``)."""
     specs = [s for s in tables().values() if only is None or s.path.startswith(only)]
+    files = (list(schema_files.FILES.values()) if only is None
+             else schema_files.file_kinds(only))
     lines = ["# Input keys", "",
              "Every key of every input table, written from `vbi3d/schema.py` (`vbi3d keys` "
              "prints it). A key not listed for its table is refused with a \"did you mean\"; "
              "every number must be finite. Units are SI (`speed_kmh` aside). Arrays of tables "
              "are written `[]`, tables of named tables `*`; \"when\" names the branch that "
-             "reads a key.", ""]
+             "reads a key. The files that are not TOML tables (results, study folders, mode "
+             "files) follow, from `vbi3d/schema_files.py`: each dataset, attribute, key, "
+             "column or array with its shape (n time steps, m modes, w vertical and l lateral "
+             "wheel inputs, g lateral contact springs, s stations and e segments of a deck "
+             "line, N nodes and M modes of a mode file), unit, whether a reader refuses a "
+             "file without it, and when vbi3d writes it; `<...>` stands for any name.", ""]
     for prefix, title in _FILES:
         group = [s for s in specs if s.path.split(":")[0].split(".")[0] == prefix]
         if prefix == "parameters":  # registered as the templates are imported: by name
@@ -600,4 +644,6 @@ def markdown(only: str | None = None) -> str:
                          _bounds_text(k), doc)
                 lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
             lines.append("")
+    for f in files:
+        lines += _file_markdown(f)
     return "\n".join(lines).rstrip() + "\n"

@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Entry", "FileKind", "FILES", "COMPONENTS", "COLUMN_UNITS", "MODE_PREFIXES",
-           "file_kind", "entry", "entries", "required", "dims"]
+           "file_kind", "file_kinds", "entry", "entries", "required", "dims"]
 
 
 @dataclass(frozen=True)
@@ -218,7 +218,7 @@ STUDY = FileKind(
     ), files="STUDY/study.json", extensions=(".json",))
 
 CASE = FileKind(
-    "case", "Case record (cases/<case>.json)",
+    "study.case", "Case record (cases/<case>.json)",
     "one finished case of a study, written last (its presence is the proof the case is done)", (
         _key("speed_kmh", "float", "the train speed", "km/h", required=True),
         _key("seed", "int", "the irregularity seed (null in a speed sweep)"),
@@ -234,10 +234,11 @@ CASE = FileKind(
              "e.g. v250.0_s1)", extensions=(".json",))
 
 ENVELOPE = FileKind(
-    "envelope", "Envelope (envelope.csv, envelope.h5)",
+    "study.envelope", "Envelope (envelope.csv, envelope.h5)",
     "one row per finished case; CSV: a row of names, a row of units, then the rows (7 "
     "significant digits); HDF5: a dataset per column with its units attribute", (
-        _col("speed_kmh", "float", "km/h", "the train speed"),
+        Entry("speed_kmh", "column", "float", "(cases,)", "km/h", "the train speed (the plot "
+              "and report commands refuse an envelope without it)", True, "always"),
         _col("seed", "int", "", "the irregularity seed", "seed studies"),
         _col("status", "str", "", "how the run ended (finished, failed)"),
         _col("<section>.max_down_uz_m", "float", "m", "maximum downward deflection"),
@@ -261,11 +262,17 @@ ENVELOPE = FileKind(
              "('vbi3d check' defaults; the name's ending is its unit)"),
         Entry("@columns", "attribute", "json", "", "", "the column names in order (HDF5)",
               False, "always"),
-        Entry("@scenario_hash", "attribute", "str", "", "", "the study's scenario hash (HDF5; "
-              "also as @scenario_sha256, with the provenance of a results file)", False,
-              "always"),
+        Entry("@scenario_hash", "attribute", "str", "", "", "the study's scenario hash (HDF5)",
+              False, "always"),
         Entry("@static", "attribute", "json", "", "", "the static response (HDF5)", False,
               "always"),
+        Entry("@scenario_source", "attribute", "str", "", "", "the scenario file (HDF5)",
+              False, "always"),
+        *(Entry(f"@{k}", "attribute", "str", "", "", f"{doc} (HDF5)", False, "always")
+          for k, doc in (("vbi3d_version", "the vbi3d version that wrote the file"),
+                         ("created_utc", "when (ISO 8601, UTC, to the second)"),
+                         ("scenario_sha256", "the study's scenario hash"),
+                         ("platform", "operating system, Python and numpy versions"))),
     ), files="STUDY/envelope.csv, STUDY/envelope.h5", extensions=(".csv", ".h5"),
     notes=("A column's unit is the ending of its name: " + ", ".join(
         f"`{s}` {u}" for s, u in COLUMN_UNITS) + "; a name without one of them is a label.",
@@ -285,6 +292,8 @@ MODE_PREFIXES = ("mode", "eigenmode", "eigen_mode", "phi")
 ``_rotation`` (or ``_rotations``) after it names its rotations."""
 
 _ANY = "the mode file, as [bridge.modes] file (format from the extension unless format = ...)"
+_FE_UNITS = ("Lengths and masses are in the FE model's units, as [bridge.modes] length_unit and "
+             "mass_unit (or length_scale) say; the units listed are those of a model in m and kg.")
 
 MODES_CSV = FileKind(
     "modes.csv", "Mode file: CSV table",
@@ -307,7 +316,7 @@ MODES_CSV = FileKind(
               "mode-number order"),
         Entry("modal_masses_kg", "comment", "float", "(M,)", "kg", "modal masses (without "
               "them the shapes are taken as mass-normalised)"),
-    ), files=_ANY, extensions=(".csv",))
+    ), files=_ANY, extensions=(".csv",), notes=(_FE_UNITS,))
 
 MODES_NPZ = FileKind(
     "modes.npz", "Mode file: NPZ archive (numpy.savez)",
@@ -320,7 +329,7 @@ MODES_NPZ = FileKind(
         Entry("modal_masses_kg", "array", "float", "(M,)", "kg", "modal masses"),
         Entry("mode_numbers", "array", "int", "(M,)", "", "mode numbers (default 1, 2, ...)"),
         Entry("set_<name>", "array", "int", "(nodes,)", "", "node set <name>: its node ids"),
-    ), files=_ANY, extensions=(".npz",))
+    ), files=_ANY, extensions=(".npz",), notes=(_FE_UNITS,))
 
 MODES_UFF = FileKind(
     "modes.uff", "Mode file: universal file (UFF/UNV)",
@@ -348,8 +357,8 @@ MODES_UFF = FileKind(
               "(0: not given)"),
         Entry("55.mode_n", "field", "int", "()", "", "mode number"),
     ), files=_ANY, extensions=(".uff", ".unv"),
-    notes=("Other datasets (dataset 58 function records, 164 units, ...) are not read; the "
-           "file's length unit is given by [bridge.modes] length_unit or length_scale.",))
+    notes=("Other datasets (dataset 58 function records, 164 units, ...) are not read.",
+           _FE_UNITS))
 
 MODES_MESH = FileKind(
     "modes.meshio", "Mode file: any mesh format meshio reads",
@@ -366,8 +375,9 @@ MODES_MESH = FileKind(
               "mode-number order", aliases=("frequencies", "frequency_hz", "freq_hz")),
         Entry("modal_masses_kg", "field data", "float", "(M,)", "kg", "modal masses",
               aliases=("modal_masses", "modal_mass_kg", "generalized_masses")),
-    ), files=_ANY, extensions=(),
-    notes=("The readers refuse (one line naming the file) NaN or infinity, frequencies that "
+    ), files=_ANY + "; the reader of a file whose extension no other reader claims",
+    extensions=(),
+    notes=(_FE_UNITS, "The readers refuse (one line naming the file) NaN or infinity, frequencies that "
            "are not positive, node ids or mode numbers that appear twice, and shapes that are "
            "not 3 or 6 components per node.",))
 
@@ -379,6 +389,12 @@ FILES: dict[str, FileKind] = {f.name: f for f in (RESULTS, STUDY, CASE, ENVELOPE
 def file_kind(name: str) -> FileKind:
     """The file kind ``name`` (``"results"``, ``"modes.csv"``)."""
     return FILES[name]
+
+
+def file_kinds(name: str) -> list[FileKind]:
+    """The file kinds ``name`` names: itself and those below it (``"modes"``: every mode file,
+    ``"study"``: study.json, the case records and the envelope)."""
+    return [f for k, f in FILES.items() if k == name or k.startswith(name + ".")]
 
 
 def entries(kind: str, prefix: str = "", what: str | None = None) -> list[Entry]:

@@ -547,7 +547,7 @@ class _Study:
 
 
 # what a case record must hold (the study's schema, vbi3d.schema_files.CASE)
-_CASE_KEYS = required("case")
+_CASE_KEYS = required("study.case")
 
 
 def _read_json(path: Path, what: str) -> dict:
