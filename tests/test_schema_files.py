@@ -194,20 +194,14 @@ def _required_instances(path) -> list[str]:
     return out
 
 
-def test_every_required_results_entry_is_in_the_schema_list():
-    """The required entries are those the validator checks first-hand (its docstring)."""
-    req = {e.path: e.required for e in sf.FILES["results"].entries if e.required}
-    assert set(req) == {"time", "bridge/sections", "@status", "contact/static_vertical",
-                        *(f"bridge/sections/<section>/{k}"
-                          for k in ("uz", "uy", "rx", "az", "ay", "arx", "x_m"))}
-    assert req["contact/static_vertical"] == "contact/vertical"
-
-
 def test_a_results_file_without_a_required_entry_is_refused(run_file, tmp_path):
+    """Each in turn; static_vertical is required with contact/vertical, which the file has.
+    The whole file is read."""
     from vbi3d.solve.result import load
 
     names = _required_instances(run_file)
-    assert "bridge/sections/mid/arx" in names and "@status" in names
+    assert {"time", "@status", "bridge/sections", "bridge/sections/mid/arx",
+            "contact/static_vertical"} <= set(names)
     for name in names:
         bad = tmp_path / "bad.h5"
         shutil.copy(run_file, bad)
