@@ -19,14 +19,14 @@ from vbi3d.config import InputError
 from vbi3d.io.modes import ModeSet, register_reader
 from vbi3d.schema_files import entry, file_kind
 
+__all__ = ["read_uff", "write_uff_modes"]
+
 # the datasets read (vbi3d.schema_files.MODES_UFF): nodes from 2411 (or 15), modes from 55 of
 # analysis type 2 (normal mode)
 _NODES = entry("modes.uff", "2411.node_nums")
 _NODE_DATASETS = tuple(int(p.split(".")[0]) for p in (_NODES.path, *_NODES.aliases))
 _MODE_DATASET = int(entry("modes.uff", "55.analysis_type").path.split(".")[0])
 _NORMAL_MODE = entry("modes.uff", "55.analysis_type").choices[0]
-
-__all__ = ["read_uff", "write_uff_modes"]
 
 
 def _pyuff():
