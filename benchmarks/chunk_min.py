@@ -1,10 +1,16 @@
 """Compare two versions of the compiled kernel by "chunk-min", on a machine whose speed drifts.
 
 Whole runs scatter by up to 2x on a shared machine; this compares the kernel in the tree with
-another version of kernel.py (e.g. ``git show REV:vbi3d/solve/kernel.py > /tmp/kernel_rev.py``)
-on the same coupled system.  The other file is loaded as a module of its own: a kernel.py
-that held the whole loop (before the loop moved to ``vbi3d/solve/compiled/``) is compared as
-it was; a later kernel.py, which imports the loop from the package, is the tree's own loop.
+another version on the same coupled system.  The other version is either
+
+* a ``vbi3d/solve`` folder of another revision, whose ``compiled/`` package holds the loop
+  (``git archive REV vbi3d/solve | tar -x -C /tmp/rev``, then ``/tmp/rev/vbi3d/solve``): its
+  modules are copied and imported under a private package name, beside the tree's; or
+* a single kernel.py that holds the whole loop, as the versions before the loop's package
+  did (``git show REV:vbi3d/solve/kernel.py > /tmp/kernel_rev.py``).
+
+Either imports the contact law and the other solve/ modules from the tree, so the two must
+agree on their interfaces (``contact_law``, ``wheels``).
 
 * each kernel runs the problem once, and every call of its time loop (one chunk of steps) is
   recorded with its arguments;
@@ -14,8 +20,8 @@ it was; a later kernel.py, which imports the loop from the package, is the tree'
 * the fastest replay of each chunk is summed per kernel: the kernel's cost in the quiet
   moments.  Repeats of the whole comparison agree to about 1 %.
 
-    taskset -c 1 python benchmarks/chunk_min.py /tmp/kernel_rev.py             # perf_ref
-    taskset -c 1 python benchmarks/chunk_min.py /tmp/kernel_rev.py --cars 1 --modes 6
+    taskset -c 1 python benchmarks/chunk_min.py /tmp/rev/vbi3d/solve            # perf_ref
+    taskset -c 1 python benchmarks/chunk_min.py /tmp/rev/vbi3d/solve --cars 1 --modes 6
     taskset -c 1 python benchmarks/chunk_min.py /tmp/kernel_rev.py --scenario S.toml
 
 Only runs without a change of contact state can be replayed (perf_ref has none); a chunk
@@ -25,15 +31,48 @@ that ends on a contact change is refused.
 from __future__ import annotations
 
 import argparse
+import atexit
+import importlib
 import importlib.util
+import shutil
 import sys
+import tempfile
 import time
+import types
 from pathlib import Path
 
 import numpy as np
 
+_OTHER = "_chunk_min_other"  # the package name the other revision's loop is imported under
+
 
 def _load(path: Path):
+    """The other kernel, as a module with ``run_compiled`` and ``FINISHED``."""
+    if path.is_dir():
+        # its compiled/ package copied under another name (numba caches beside the copy)
+        root = Path(tempfile.mkdtemp(prefix="chunk_min_"))
+        atexit.register(shutil.rmtree, root, True)
+        (root / _OTHER).mkdir()
+        for f in (path / "compiled").glob("*.py"):
+            text = f.read_text(encoding="utf-8").replace("vbi3d.solve.compiled", _OTHER)
+            (root / _OTHER / f.name).write_text(text, encoding="utf-8")
+        sys.path.insert(0, str(root))
+        # the tree's structures where the other's are the same: numba's dispatcher caches an
+        # argument's type by its layout, not by its class, so a second copy of the named
+        # tuples would send every call of the other loop down numba's slow path (~1 ms)
+        ours = Path(__file__).resolve().parents[1] / "vbi3d/solve/compiled/structs.py"
+        theirs = path / "compiled/structs.py"
+        if theirs.is_file() and theirs.read_bytes() == ours.read_bytes():
+            from vbi3d.solve.compiled import structs
+
+            sys.modules[f"{_OTHER}.structs"] = structs
+            importlib.import_module(_OTHER).structs = structs
+        else:
+            print("chunk_min: the other version's structures differ from the tree's: its "
+                  "calls take numba's slow dispatch (about 1 ms per chunk)", file=sys.stderr)
+        driver = importlib.import_module(f"{_OTHER}.driver")
+        loop = importlib.import_module(f"{_OTHER}.loop")
+        return types.SimpleNamespace(run_compiled=driver.run_compiled, FINISHED=loop.FINISHED)
     spec = importlib.util.spec_from_file_location("vbi3d.solve._kernel_other", path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # (numba's cache pickles the module name)
@@ -100,7 +139,8 @@ def _record(mod, system):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("other", type=Path, help="the other kernel.py to compare with")
+    ap.add_argument("other", type=Path, help="the other version to compare with: a vbi3d/solve "
+                    "folder, or a kernel.py that holds the whole loop")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--scenario", help="a scenario file instead of perf_ref")
     ap.add_argument("--cars", type=int, default=20)
