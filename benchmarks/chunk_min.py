@@ -18,7 +18,9 @@ agree on their interfaces (``contact_law``, ``wheels``).
   replay recomputes the same steps from the same history rows (the velocity ring is restored
   first), so it does the same work;
 * the fastest replay of each chunk is summed per kernel: the kernel's cost in the quiet
-  moments.  Repeats of the whole comparison agree to about 1 %.
+  moments.  Repeats of the whole comparison agree to about 1 % on a quiet core; where other
+  work shares it, compare the version with itself too (a loop against itself has read from
+  0.99 to 1.12 on 20 cars there).
 
     taskset -c 1 python benchmarks/chunk_min.py /tmp/rev/vbi3d/solve            # perf_ref
     taskset -c 1 python benchmarks/chunk_min.py /tmp/rev/vbi3d/solve --cars 1 --modes 6
@@ -77,6 +79,9 @@ def _load(path: Path):
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # (numba's cache pickles the module name)
     spec.loader.exec_module(mod)
+    if mod.run_compiled.__module__ != spec.name:  # (a kernel.py over the compiled/ package)
+        raise SystemExit(f"chunk_min: {path} imports its loop from vbi3d/solve/compiled/, so "
+                         "it is the tree's loop: pass that revision's vbi3d/solve folder")
     return mod
 
 
