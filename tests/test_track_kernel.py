@@ -128,3 +128,30 @@ def test_the_nonlinear_cases_do_what_they_are_for(both, request):
         # (no wheel lifts, so the vertical gaps are compressions of ~0.1 mm: a gap past 5 mm
         # is a lateral one)
         assert not fast.lifted.any() and np.abs(fast.gap).max() > 0.005
+
+
+@pytest.mark.parametrize("n, kl, ku", [(40, 3, 5), (60, 12, 12), (25, 24, 24), (30, 0, 4)])
+def test_band_lu_solves_like_the_dense_solve(n, kl, ku):
+    """The banded LU of the wheels' force system (partial pivoting inside the band) against
+    numpy's dense solve: random banded matrices with a weak diagonal, so rows are exchanged
+    (checked), to 1e-10 relative; a singular one (a zero column) is reported, not divided."""
+    from vbi3d.solve.track_kernel import band_lu, band_lu_solve
+
+    rng = np.random.default_rng(n + kl + ku)
+    i, j = np.indices((n, n))
+    band = (j - i <= ku) & (i - j <= kl)
+    A = np.where(band, rng.standard_normal((n, n)), 0.0)
+    A[np.arange(n), np.arange(n)] *= 1e-3  # (pivoting needed where there are subdiagonals)
+    b = rng.standard_normal(n)
+    F = A.copy()
+    piv = np.zeros(n, dtype=np.int64)
+    assert band_lu(F, n, kl, ku, piv)
+    if kl:
+        assert np.any(piv != np.arange(n))
+    x = b.copy()
+    band_lu_solve(F, n, kl, ku, piv, x)
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-10,
+                               atol=1e-10 * np.abs(np.linalg.solve(A, b)).max())
+    S = A.copy()
+    S[:, n // 2] = 0.0
+    assert not band_lu(S, n, kl, ku, np.zeros(n, dtype=np.int64))

@@ -22,9 +22,15 @@ the modes, eqs. of :mod:`vbi3d.solve.track_solver`); what makes it cheap:
   deck's shapes on a segment, are non-zero on the modes of the spans within reach only (on a
   viaduct of simply supported spans, one span's); those lists are found once, and the
   wheels' modal rows, their products with S^-1 and the receptance's modal term run over them;
-* the wheels' forces: I - G D is LU-factorised once per step (LAPACK's dgetrf) and solved per
-  law pass (the nonlinear contacts' passes of :mod:`track_loop`, each unit's Jacobian with
-  its rails free from :mod:`vbi3d.solve.track_law`, computed once per step and unit);
+* the wheels' forces: a wheel's force reaches the rail 80 m away at 1e-9 of its own, 200 m
+  away at 1e-20, so the receptance D and I - G D are banded along the train (entries below
+  :data:`D_CUT` of their row's largest are zero, the modal term is summed only where the
+  mode's row of S^-1 U_T^T reaches): I - G D is LU-factorised once per step inside its band
+  (:func:`band_lu`: n kl (kl + ku) against n^3/3; LAPACK's dense dgetrf where the band is
+  more than half the matrix) and solved per law pass (the nonlinear contacts' passes of
+  :mod:`track_loop`, each unit's Jacobian with its rails free from
+  :mod:`vbi3d.solve.track_law`, computed once per step and unit); the products of D with
+  the forces run over each row's band;
 * vehicles enter through their condensed step matrices as in :mod:`vbi3d.solve.kernel`; the
   loop returns to Python when a one-sided contact opens or closes (the unit is condensed
   again and the step redone) and at the end of a chunk (progress bar, Ctrl-C).
@@ -98,6 +104,83 @@ def _lu_solve(A, piv, b):
             t = b[i]
             b[i] = b[p]
             b[p] = t
+
+
+D_CUT = 1e-14
+"""Entries of the receptance D below this fraction of their row's largest are taken as zero:
+a wheel's force reaches the rail 80 m away at 1e-9 of its own and 200 m away at 1e-20, so
+I - G D is banded in the inputs' order (along the train) and is factorised as such."""
+
+
+@_njit
+def _row_extents(D, cut, lo, hi):
+    """lo[k], hi[k]: the first and last column of row k of D with |D| above ``cut`` times the
+    row's largest (lo > hi: a zero row)."""
+    n_rows, n = D.shape
+    for k in range(n_rows):
+        big = 0.0
+        for j in range(n):
+            big = max(big, abs(D[k, j]))
+        t = cut * big
+        lo[k], hi[k] = n, -1
+        if big == 0.0:
+            continue
+        for j in range(n):
+            if abs(D[k, j]) > t:
+                lo[k] = j
+                break
+        for j in range(n - 1, -1, -1):
+            if abs(D[k, j]) > t:
+                hi[k] = j
+                break
+
+
+@_njit
+def band_lu(A, n, kl, ku, piv):
+    """LU factors of A (n x n, dense storage) with kl sub- and ku superdiagonals, by Gaussian
+    elimination with partial pivoting inside the band (the rows exchanged from column k on,
+    the multipliers left where they were made, as LINPACK's dgbfa): U then has kl + ku
+    superdiagonals, which must be zero in A on entry.  piv[k] the row exchanged with k.
+    Returns False for a zero pivot.  Costs n kl (kl + ku) against n^3 / 3 for the dense LU."""
+    for k in range(n):
+        i1 = min(n - 1, k + kl)
+        j1 = min(n - 1, k + kl + ku)
+        p, big = k, abs(A[k, k])
+        for i in range(k + 1, i1 + 1):
+            if abs(A[i, k]) > big:
+                p, big = i, abs(A[i, k])
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(k, j1 + 1):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, i1 + 1):
+            f = A[i, k] * inv
+            A[i, k] = f
+            if f != 0.0:
+                for j in range(k + 1, j1 + 1):
+                    A[i, j] -= f * A[k, j]
+    return True
+
+
+@_njit
+def band_lu_solve(A, n, kl, ku, piv, b):
+    """b <- A^-1 b from :func:`band_lu`'s factors."""
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+        bk = b[k]
+        if bk != 0.0:
+            for i in range(k + 1, min(n - 1, k + kl) + 1):
+                b[i] -= A[i, k] * bk
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, min(n - 1, i + kl + ku) + 1):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
 
 
 # -- banded algebra ------------------------------------------------------------------------
@@ -258,8 +341,8 @@ def _zget(Zb, ip, p, q):
 
 
 @_njit
-def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, f, r0, rd0, ra0, in_vx, hu, Sx,
-               u, ud, ua, oc, ou, ov, no, rl, rdl, u1, ud1, obs):
+def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, d_lo, d_hi, f, r0, rd0, ra0,
+               in_vx, hu, Sx, u, ud, ua, oc, ou, ov, no, rl, rdl, u1, ud1, obs):
     """A unit's wheel observations at the step's forces f: its rail motion B z = B y + D f,
     its free DOFs (eq. 1 of system.py) and O_u [u, r] + O_v [u', r'] (sparse rows: columns
     oc[e] of [free, rail], weights ou[e], ov[e])."""
@@ -270,7 +353,9 @@ def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, f, r0, rd0, ra0, in
         t0 = By[ib]
         t1 = By[w + ib]
         t2 = By[2 * w + ib]
-        for j in range(w):
+        j0 = min(d_lo[ib], d_lo[w + ib], d_lo[2 * w + ib])
+        j1 = max(d_hi[ib], d_hi[w + ib], d_hi[2 * w + ib])
+        for j in range(j0, j1 + 1):  # (D's rows within their extents)
             fj = f[j]
             t0 += D[ib, j] * fj
             t1 += D[w + ib, j] * fj
@@ -317,16 +402,18 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, Gc, l_E, l_Jo, l_K, l_Jt):
         for b in range(nc):
             El[a, b] = l_E[e, a, b]
     X = np.linalg.solve(Ml, El)
+    Y = np.empty((3 * nr, nc))  # D_II X: the rail motion per correction, then K of it
+    for q in range(3 * nr):
+        for b in range(nc):
+            t = 0.0
+            for a in range(nr):
+                t += Dl[q, a] * X[a, b]
+            Y[q, b] = t
     for k in range(no):
         for b in range(nc):
             s = l_Jo[e, k, b]
             for q in range(3 * nr):
-                kq = l_K[e, k, q]
-                if kq != 0.0:
-                    t = 0.0
-                    for a in range(nr):
-                        t += Dl[q, a] * X[a, b]
-                    s += kq * t
+                s += l_K[e, k, q] * Y[q, b]
             l_Jt[e, k, b] = s
 
 
@@ -366,6 +453,8 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
     U = np.zeros((3, w, m))
     D = np.zeros((3 * w, w))
     V = np.zeros((m, w))
+    v_lo = np.zeros(m, dtype=np.int64)
+    v_hi = np.zeros(m, dtype=np.int64)
     used = np.zeros(m, dtype=np.int64)
     union = np.zeros(m, dtype=np.int64)
     By = np.empty(3 * w)
@@ -377,6 +466,10 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
     p0 = np.empty(w)
     Gc = np.zeros((w, 3 * w))
     E = np.empty((w, w))
+    d_lo = np.empty(3 * w, dtype=np.int64)
+    d_hi = np.empty(3 * w, dtype=np.int64)
+    u_lo = np.empty(n_units, dtype=np.int64)
+    u_hi = np.empty(n_units, dtype=np.int64)
     rc = np.empty(w)
     f = np.empty(w)
     tq = np.empty(m)
@@ -396,6 +489,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
     # the nonlinear contacts (track_law): linear step's loads and scratch of the law
     hul = np.empty(nd)
     piv = np.empty(w, dtype=F_INT)
+    bpiv = np.empty(w, dtype=np.int64)
     p0l = np.empty(w)
     jac_done = np.zeros(n_units, dtype=np.int64)
     nrm = l_E.shape[1]
@@ -477,13 +571,27 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                     mb = act[j, b]
                     s += Sinv[ma, mb] * U[0, j, mb]
                 V[ma, j] = s
-        for d in range(3):
-            for i in range(w):
+        for a in range(nu):  # the inputs each mode's row of V reaches (D_CUT of its largest)
+            ma = union[a]
+            big = 0.0
+            for j in range(w):
+                big = max(big, abs(V[ma, j]))
+            v_lo[ma], v_hi[ma] = w, -1
+            for j in range(w):
+                if abs(V[ma, j]) > D_CUT * big:
+                    v_lo[ma] = min(v_lo[ma], j)
+                    v_hi[ma] = j
+        for i in range(w):
+            lo, hi = w, -1
+            for a in range(n_act[i]):
+                lo, hi = min(lo, v_lo[act[i, a]]), max(hi, v_hi[act[i, a]])
+            for d in range(3):
                 for j in range(w):
                     s = 0.0
-                    for a in range(n_act[i]):
-                        mode = act[i, a]
-                        s += U[d, i, mode] * V[mode, j]
+                    if lo <= j <= hi:  # (the modal term: zero to D_CUT beyond)
+                        for a in range(n_act[i]):
+                            mode = act[i, a]
+                            s += U[d, i, mode] * V[mode, j]
                     li, lj = in_line[i], in_line[j]
                     if li >= 0 and li == lj and abs(el[i] - el[j]) <= reach[li]:
                         for a in range(4):
@@ -534,12 +642,30 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                     Gc[ia, w + ib] = (Hx[1, e, a, b] + 2.0 * c1 * Hx[2, e, a, b]) * v
                     Gc[ia, 2 * w + ib] = Hx[2, e, a, b] * v * v
                 p0[ia] = s
-        # -- (I - Gc D) c = Gc (B y + D p0): the matrix (fixed within the step)
+        # -- (I - Gc D) c = Gc (B y + D p0): the matrix (fixed within the step), banded in the
+        # inputs' order (D_CUT): each unit's rows reach the columns its inputs' rows of D reach
+        _row_extents(D, D_CUT, d_lo, d_hi)
+        kl, ku = 0, 0
+        for e in range(n_units):
+            lo, hi = w, -1
+            for b in range(u_nr[e]):
+                ib = u_in[e, b]
+                lo, hi = min(lo, ib), max(hi, ib)
+                for d in range(3):
+                    lo, hi = min(lo, d_lo[d * w + ib]), max(hi, d_hi[d * w + ib])
+            u_lo[e], u_hi[e] = lo, hi
+            for b in range(u_nr[e]):
+                ib = u_in[e, b]
+                kl, ku = max(kl, ib - lo), max(ku, hi - ib)
+        banded = kl + ku < w // 2  # (else LAPACK's dense LU is the faster)
         for e in range(n_units):
             nr = u_nr[e]
             for a in range(nr):
                 ia = u_in[e, a]
-                for j in range(w):
+                j0, j1 = (max(0, ia - kl), min(w - 1, ia + kl + ku)) if banded else (0, w - 1)
+                for j in range(j0, j1 + 1):
+                    E[ia, j] = 0.0
+                for j in range(u_lo[e], u_hi[e] + 1):
                     s = 0.0
                     for b in range(nr):
                         ib = u_in[e, b]
@@ -547,7 +673,10 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                               + Gc[ia, 2 * w + ib] * D[2 * w + ib, j])
                     E[ia, j] = -s
                 E[ia, ia] += 1.0
-        if _getrf(ord("d"), w, w, E.ctypes, w, piv.ctypes) != 0:
+        if banded:
+            if not band_lu(E, w, kl, ku, bpiv):
+                return SINGULAR, step
+        elif _getrf(ord("d"), w, w, E.ctypes, w, piv.ctypes) != 0:
             return SINGULAR, step
         if has_law:
             for k in range(nd):
@@ -581,7 +710,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                             p0[u_in[e, a]] += s
             for k in range(3 * w):  # B y + D p0, then rc = Gc (B y + D p0)
                 t = By[k]
-                for j in range(w):
+                for j in range(d_lo[k], d_hi[k] + 1):
                     t += D[k, j] * p0[j]
                 Byp[k] = t
             for e in range(n_units):
@@ -594,7 +723,10 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                         for d in range(3):
                             s += Gc[ia, d * w + ib] * Byp[d * w + ib]
                     rc[ia] = s
-            _lu_solve(E, piv, rc)
+            if banded:
+                band_lu_solve(E, w, kl, ku, bpiv, rc)
+            else:
+                _lu_solve(E, piv, rc)
             for i in range(w):
                 f[i] = p0[i] + rc[i]
             if not has_law:
@@ -608,9 +740,9 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                 nw = l_nw[e]
                 if nw == 0:
                     continue
-                _law_state(e, w, c0, c1, c4, c5, u_nf[e], u_nr[e], u_dof[e], u_in, By, D, f,
-                           r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua, l_oc, l_ou, l_ov, N_OBS * nw,
-                           l_rl, l_rdl, l_u1, l_ud1, l_obs0)
+                _law_state(e, w, c0, c1, c4, c5, u_nf[e], u_nr[e], u_dof[e], u_in, By, D, d_lo,
+                           d_hi, f, r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua, l_oc, l_ou, l_ov,
+                           N_OBS * nw, l_rl, l_rdl, l_u1, l_ud1, l_obs0)
                 if jac_done[e] == 0:
                     _law_jacobian(e, w, u_nr[e], N_OBS * nw, N_CORR * nw, u_in, D, Gc, l_E,
                                   l_Jo, l_K, l_Jt)
@@ -654,14 +786,16 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
         _band_solve(Ut, inv_d, perm, tmp[:nt], z1[:nt], work)
         for d in range(3):
             _apply_rows(z1, nt, in_line, idx, vals, direct, n_act, act, Tz[d], d)
+        for e in range(n_units):  # (a unit's Gc rows reach its own inputs only)
+            for a in range(u_nr[e]):
+                ia = u_in[e, a]
+                s = p0[ia]
+                for b in range(u_nr[e]):
+                    ib = u_in[e, b]
+                    for d in range(3):
+                        s += Gc[ia, d * w + ib] * Tz[d, ib]
+                P[ia] = s
         for i in range(w):
-            s = p0[i]
-            for d in range(3):
-                for j in range(w):
-                    gij = Gc[i, d * w + j]
-                    if gij != 0.0:
-                        s += gij * Tz[d, j]
-            P[i] = s
             v = in_vx[i]
             r_t[i] = Tz[0, i] + r0[i]
             rd_t[i] = c1 * Tz[0, i] + v * Tz[1, i] + rd0[i]

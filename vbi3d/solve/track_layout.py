@@ -130,6 +130,10 @@ def build_layout(bridge, tracks, input_track, input_vertical, input_side, x,
         parts = [(A.row, A.col, A.data)] + extra.get(name, [])
         rows, cols_, vals = (np.concatenate(p) for p in zip(*parts, strict=True))
         mats[name] = sp.csr_matrix((vals, (rows, cols_)), shape=(n + m, n + m))
+    for A in mats.values():
+        # (a mode is zero on the spans it does not move, and the deck chains' products keep
+        # those entries: a tenth of the coupling blocks is non-zero on a viaduct of spans)
+        A.eliminate_zeros()
     lay.M, lay.C, lay.K = (mats[k].tocsr() for k in ("M", "C", "K"))
     return lay
 
