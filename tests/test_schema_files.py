@@ -564,3 +564,26 @@ def test_cli_keys_prints_a_file_kind(capsys):
     assert all(f"## {f.title}" in out for f in sf.file_kinds("modes"))
     assert main(["keys", "resultz"]) == 2
     assert 'did you mean "results"' in capsys.readouterr().err
+
+
+def test_a_car_history_of_the_wrong_length_is_refused(run_file, tmp_path):
+    """The vehicles' histories of a current results file (vehicles/<train>/<car>/...) are held
+    to the length of ``time`` like the rest: a truncated one is refused, naming it."""
+    import shutil
+
+    from vbi3d.config import InputError
+    from vbi3d.solve.result import load
+
+    path = tmp_path / "short_car.h5"
+    shutil.copy(run_file, path)
+    with h5py.File(path, "r+") as f:
+        names = []
+        f["vehicles"].visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset)
+                                 else None)
+        name = next(n for n in names if "/acceleration/" in n)
+        data = f["vehicles"][name][()]
+        del f["vehicles"][name]
+        f["vehicles"].create_dataset(name, data=data[:-1])
+    assert name.count("/") == 3  # <train>/<car>/acceleration/<dof>
+    with pytest.raises(InputError, match=f"vehicles/{name}.*shape"):
+        load(path)

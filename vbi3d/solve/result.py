@@ -500,10 +500,20 @@ def validate(result: Result, source: str = "<result>") -> None:
                 fail(key, f"expected {w} wheels like contact/vertical")
     if has("solver/iterations"):
         arr("solver/iterations", n)
-    for unit, groups in (result.data.get("vehicles") or {}).items():
-        for group in ("displacement", "acceleration"):
-            for dof in (groups.get(group) or {}) if isinstance(groups, dict) else ():
-                get(f"vehicles/{unit}/{group}/{dof}", 1, n)
+    trains = result.data.get("vehicles") or {}
+    if not isinstance(trains, dict):
+        fail("vehicles", "is a dataset, expected a group of trains")
+    for train, cars in trains.items():  # vehicles/<train>/<car>/<group>/<dof> (< 0.2: no car)
+        if not isinstance(cars, dict):
+            fail(f"vehicles/{train}", "is a dataset, expected a group of cars")
+        old = "displacement" in cars or "acceleration" in cars
+        for car, groups in ({"": cars} if old else cars).items():
+            base = f"vehicles/{train}" + (f"/{car}" if car else "")
+            if not isinstance(groups, dict):
+                fail(base, "is a dataset, expected a group of histories")
+            for group in ("displacement", "acceleration"):
+                for dof in groups.get(group) or {}:
+                    get(f"{base}/{group}/{dof}", 1, n)
 
 
 def build_result(system, raw, scenario=None) -> Result:
