@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -118,6 +119,18 @@ def test_budget_steps_are_the_time_grid_of_build_system(changes):
     if "train__0" in changes:
         d["train"][0]["entry_time_s"] = 0.3
     sc = Scenario.from_dict(d)
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    est = estimate(sc)
+    assert est.n_steps == system.n_steps
+    assert est.dt == pytest.approx(system.newmark.dt, rel=1e-12)
+
+
+def test_budget_steps_on_a_track_structure_are_build_systems():
+    """On a track structure the default step also resolves the wheels' passing of the rail
+    elements (v / l_e): the quick start's 0.43 ms step, not the coarser step of the vehicles
+    alone, which the estimate took before (9,549 steps instead of 11,726)."""
+    sc = Scenario.from_file(Path(__file__).parents[1] / "examples" / "double_track_viaduct.toml")
+    assert any(getattr(t, "structure", None) is not None for t in sc.tracks)
     system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
     est = estimate(sc)
     assert est.n_steps == system.n_steps

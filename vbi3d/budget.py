@@ -109,8 +109,9 @@ def estimate(sc, wavelengths: dict | None = None) -> Estimate:
     else:
         units = [SimpleNamespace(model=m) for run in sc.runs for m in run.train.units]
         lam = wavelengths or {}
-        tracks = [SimpleNamespace(name=t.name, shortest_wavelength=lam.get(t.name, math.inf))
-                  for t in sc.tracks]
+        tracks = [SimpleNamespace(name=t.name, shortest_wavelength=lam.get(t.name, math.inf),
+                                  structure=getattr(t, "structure", None))
+                  for t in sc.tracks]  # (a track structure's rail elements set the step too)
         dt, what = default_time_step(sc.bridge, units, a, tracks, sc.runs)
         key = next((v for k, v in _DT_KEYS.items() if what.startswith(k)), "[analysis] dt_s")
         dt_keys = f"the default time step {dt:.3g} s, for {what}: {key}"
