@@ -85,6 +85,28 @@ def test_unstable_newmark_stops_failed_with_step_time_and_quantity(compiled):
         assert np.isfinite(arr[:n]).all()
 
 
+def test_a_diverging_vehicle_is_named_as_in_the_results_file():
+    """A divergence in a vehicle DOF or at a rail input names them as the results file does
+    (``train1/car01/body.z``, ``train1/car01/axle1.z``), not by internal labels."""
+    from vbi3d.solve.divergence import first_bad
+    from vbi3d.solve.engine import _start
+
+    sc = Scenario.from_dict(scenario())
+    system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+    h = _start(system)
+    for arr in (h.q, h.qd, h.qa, h.u, h.ua, h.P):
+        arr[:4] = 0.0
+    j = system.dof_names.index("train1/car01/body.z")
+    h.u[3, j] = np.nan
+    step, message = first_bad(system, h, 1, 4)
+    assert step == 3 and "vehicle DOF train1/car01/body.z" in message
+    h.u[3, j] = 0.0
+    h.P[2, 0] = np.inf
+    step, message = first_bad(system, h, 1, 4)
+    assert step == 2 and f"wheel-rail force at {system.input_names[0]}" in message
+    assert system.input_names[0].startswith("train1/car01/")
+
+
 def test_unstable_run_from_the_cli_is_failed_exit_1(tmp_path, capsys):
     """``vbi3d run`` of the unstable scenario: exit 1, "failed" in the file, never NaN."""
     from test_fuzz import dumps

@@ -117,7 +117,7 @@ def scene(result, *, scale: float = 1000.0, time: float | None = None, stations:
                          "which this results file does not hold")
     trimesh = _trimesh()
     from vbi3d.post.plots import bridge_of
-    from vbi3d.solve.result import _safe
+    from vbi3d.solve.system import path_safe
 
     sc = bridge_of(result)
     bridge = sc.bridge
@@ -140,7 +140,7 @@ def scene(result, *, scale: float = 1000.0, time: float | None = None, stations:
     c = result.data.get("contact", {})
     names = [str(n) for n in c.get("wheel_names", [])]
     xw = np.asarray(c.get("x", np.zeros((0, 0))))
-    track_of = {_safe(r.name): r.track for r in sc.runs}  # by the wheels' train ids
+    track_of = {path_safe(r.name): r.track for r in sc.runs}  # by the wheels' train ids
     tracks = {t.name: t.line for t in sc.tracks}
     units: dict = {}
     for i, n in enumerate(names):

@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from vbi3d.solve.system import unit_ids
+
 __all__ = ["Result", "load", "car_bodies", "provenance", "scenario_sha256", "unit_ids"]
 
 _ROT = ("roll", "pitch", "yaw", "rx", "ry", "rz")
@@ -61,33 +63,6 @@ def car_bodies(vehicles: dict, _prefix: str = "") -> dict:
             if m:
                 out.setdefault(f"{_prefix}{key}/{m.group(1)}", {})[m.group(2)] = \
                     np.asarray(a, float)
-    return out
-
-
-def _safe(name: str) -> str:
-    """``name`` as an HDF5 group and file name: letters, digits, ``_`` and ``-`` only."""
-    return re.sub(r"[^A-Za-z0-9_-]+", "_", str(name)).strip("_") or "train"
-
-
-def unit_ids(system) -> list[str]:
-    """Stable, unique, path-safe identifiers of the system's vehicle units, in its order:
-    ``<train>/car<NN>``, NN the unit's position in its train from the front (1-based, two or
-    more digits), ``<train>`` the run's name made path-safe (``train1``).  Wheel names are the
-    unit's identifier and the rail input (``train1/car05/axle2.left.z``)."""
-    trains: dict = {}
-    for r, run in enumerate(system.runs):
-        base, k = _safe(run.name), 2
-        name = base
-        while name in trains.values():  # two names made the same by _safe
-            name, k = f"{base}_{k}", k + 1
-        trains[r] = name
-    count = np.bincount([u.run for u in system.units], minlength=len(system.runs))
-    seen = np.zeros(len(system.runs), dtype=int)
-    out = []
-    for unit in system.units:
-        seen[unit.run] += 1
-        width = max(2, len(str(count[unit.run])))
-        out.append(f"{trains[unit.run]}/car{seen[unit.run]:0{width}d}")
     return out
 
 
@@ -576,9 +551,8 @@ def build_result(system, raw, scenario=None) -> Result:
     vehicles: dict = {}
     group_attrs: dict = {}
     ids = unit_ids(system)
-    names_all = np.array(system.input_names, dtype=object)
+    names_all = np.array(system.input_names, dtype=object)  # (train1/car05/axle2.left.z)
     for key, unit in zip(ids, system.units, strict=True):
-        names_all[unit.inputs] = [f"{key}/{r}" for r in unit.model.rail_names]
         if not unit.model.n_dofs or system.analysis.interaction == "moving-load":
             continue  # moving loads: the vehicles are not integrated
         group_attrs[f"vehicles/{key}"] = {"name": unit.model.name,

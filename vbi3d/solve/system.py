@@ -26,6 +26,7 @@ vehicle frame's y points to the train's left).  Its modal forces are Q = sum_i s
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -98,6 +99,33 @@ class CoupledSystem:
     @property
     def n_inputs(self) -> int:
         return len(self.input_names)
+
+
+def path_safe(name: str) -> str:
+    """``name`` as an HDF5 group and file name: letters, digits, ``_`` and ``-`` only."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", str(name)).strip("_") or "train"
+
+
+def unit_ids(system) -> list[str]:
+    """Stable, unique, path-safe identifiers of the system's vehicle units, in its order:
+    ``<train>/car<NN>``, NN the unit's position in its train from the front (1-based, two or
+    more digits), ``<train>`` the run's name made path-safe (``train1``).  Wheel names are the
+    unit's identifier and the rail input (``train1/car05/axle2.left.z``)."""
+    trains: dict = {}
+    for r, run in enumerate(system.runs):
+        base, k = path_safe(run.name), 2
+        name = base
+        while name in trains.values():  # two names made the same by path_safe
+            name, k = f"{base}_{k}", k + 1
+        trains[r] = name
+    count = np.bincount([u.run for u in system.units], minlength=len(system.runs))
+    seen = np.zeros(len(system.runs), dtype=int)
+    out = []
+    for unit in system.units:
+        seen[unit.run] += 1
+        width = max(2, len(str(count[unit.run])))
+        out.append(f"{trains[unit.run]}/car{seen[unit.run]:0{width}d}")
+    return out
 
 
 def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
@@ -203,6 +231,13 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
         dof_names=dof_names,
         warnings=warnings,
     )
+    # the vehicles' DOFs and rail inputs named as in the results file (train1/car05/body.z,
+    # train1/car05/axle2.left.z), so messages name what the user finds there
+    for key, unit in zip(unit_ids(system), units, strict=True):
+        for i, rail in zip(unit.inputs, unit.model.rail_names, strict=True):
+            system.input_names[i] = f"{key}/{rail}"
+        for j, dof in zip(unit.dofs, unit.model.dof_names, strict=True):
+            system.dof_names[j] = f"{key}/{dof}"
     if any(t.structure is not None for t in tracks):
         from vbi3d.solve.track_layout import build_layout
 
