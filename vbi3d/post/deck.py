@@ -34,6 +34,7 @@ __all__ = [
     "deck_acceleration",
     "deck_twist",
     "dynamic_factor_phi",
+    "dynamic_effect_limit",
     "end_rotation",
     "horizontal_limits",
     "HORIZONTAL_LIMITS",
@@ -768,3 +769,21 @@ def _scenario_has_irregularity(result) -> bool:
 
     sc = _scenario(result)
     return bool(sc.get("irregularity")) or any(t.get("irregularity") for t in sc.get("track", []))
+
+
+def dynamic_effect_limit(sc) -> tuple[float, str] | None:
+    """Phi_3 x LM71 at mid-span [m], the smallest over the members and the trains' tracks of
+    scenario ``sc``, and its label: the limit of a sweep's dynamic-effect column (EN 1991-2
+    6.4.6.5 (3); conservative where members differ), or None (``sc`` a reason it is not
+    known, or a bridge the deck model cannot describe)."""
+    if isinstance(sc, str):
+        return None
+    from vbi3d.post.deck_model import deck_of_scenario
+
+    try:
+        deck = deck_of_scenario(sc)
+        used = sorted({r.track for r in sc.runs if r.track in deck.tracks}) or None
+        m, track, v = min(lm71_midspan_deflections(deck, tracks=used), key=lambda t: t[2])
+    except Exception:  # a bridge the deck model cannot describe: no limit
+        return None
+    return v, f"Phi_3 x LM71 at mid-span of {m.name}, track {track}, EN 1991-2 6.4.6.5 (3)"

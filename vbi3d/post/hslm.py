@@ -263,10 +263,11 @@ def envelope_over_trains(envelopes: dict) -> Envelope:
 
 def _dynamic_limit(sc):
     """Phi_3 x LM71 at mid-span (the smallest over the members and the HSLM's track) and its
-    label, or None: the same limit as the study report's (:mod:`vbi3d.post.report`)."""
-    from vbi3d.post.report import _dynamic_limit as limit
+    label, or None: the same limit as the study report's
+    (:func:`vbi3d.post.deck.dynamic_effect_limit`)."""
+    from vbi3d.post.deck import dynamic_effect_limit
 
-    return None if sc is None else limit(sc)
+    return None if sc is None else dynamic_effect_limit(sc)
 
 
 def _acceleration_reason(sc) -> str:

@@ -429,6 +429,7 @@ def _sources_block(rep: Report, table) -> None:
 def study_report(folder: Path) -> Report:
     """Study, scenario, modes, envelope peaks and table, screening checks and envelope figures."""
     from vbi3d.post import plots
+    from vbi3d.post.deck import dynamic_effect_limit
     from vbi3d.post.envelope import Envelope
 
     folder = Path(folder)
@@ -440,7 +441,7 @@ def study_report(folder: Path) -> Report:
     speeds = np.asarray(env["speed_kmh"], dtype=float) if "speed_kmh" in env else np.zeros(0)
     sc = _study_scenario(meta)
     if speeds.size:
-        _study_verdict(rep, env, _dynamic_limit(sc))
+        _study_verdict(rep, env, dynamic_effect_limit(sc))
     rep.h2("Study")
     rows = [["folder", str(folder)], ["scenario file", str(meta.get("scenario_source", "–"))],
             ["cases", str(len(env))]]
@@ -520,23 +521,6 @@ def _study_scenario(meta: dict):
         return Scenario.from_dict(meta["scenario"], source=str(meta.get("scenario_source", "")))
     except Exception as exc:
         return f"the bridge could not be rebuilt ({exc})"
-
-
-def _dynamic_limit(sc) -> tuple[float, str] | None:
-    """Phi_3 x LM71 at mid-span, the smallest over the members and the trains' tracks: the
-    limit of the dynamic-effect column (conservative where members differ)."""
-    if isinstance(sc, str):
-        return None
-    from vbi3d.post.deck import lm71_midspan_deflections
-    from vbi3d.post.deck_model import deck_of_scenario
-
-    try:
-        deck = deck_of_scenario(sc)
-        used = sorted({r.track for r in sc.runs if r.track in deck.tracks}) or None
-        m, track, v = min(lm71_midspan_deflections(deck, tracks=used), key=lambda t: t[2])
-    except Exception:  # a bridge the deck model cannot describe: no limit
-        return None
-    return v, f"Phi_3 x LM71 at mid-span of {m.name}, track {track}, EN 1991-2 6.4.6.5 (3)"
 
 
 def _study_modes(rep: Report, sc) -> None:
