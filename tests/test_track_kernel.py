@@ -155,3 +155,49 @@ def test_band_lu_solves_like_the_dense_solve(n, kl, ku):
     S = A.copy()
     S[:, n // 2] = 0.0
     assert not band_lu(S, n, kl, ku, np.zeros(n, dtype=np.int64))
+
+
+def test_the_banded_force_solve_is_the_dense_one(monkeypatch):
+    """Eight cars (128 rail inputs) running onto three 16 m spans: on the deck the wheels of a
+    span couple through its modes and, faintly, beyond, so I - G D is banded along the train
+    (kl + ku under half of w, checked on the last step's receptance with the compiled loop's
+    rule). Factorised within its band, the compiled loop gives the histories of the dense LU
+    (``BANDED_BELOW = 0``) to 1e-10 of their scale: round-off, and the entries below D_CUT."""
+    from vbi3d.solve import track_kernel
+    from vbi3d.solve.track_kernel import D_CUT, _row_extents
+    from vbi3d.solve.track_layout import input_rows
+    from vbi3d.solve.track_solver import StepSolver
+
+    data = copy.deepcopy(CASES["3d eccentric, rough"])
+    data["bridge"].update(n_modes=12, beam=dict(data["bridge"]["beam"], spans_m=[16.0] * 3))
+    data["analysis"].update(dt_s=1e-3, approach_m=0.0)
+    sc = Scenario.from_dict(data)
+    run = sc.runs[0]
+    sc = dataclasses.replace(sc, runs=(dataclasses.replace(
+        run, train=Train("t", run.train.units * 8)),))
+    n = 400  # (the first car 27 m on: two and more of its wheelsets on one span)
+    out = []
+    for share in (track_kernel.BANDED_BELOW, 0.0):
+        monkeypatch.setattr(track_kernel, "BANDED_BELOW", share)
+        system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
+        system.time, system.x = system.time[:n], system.x[:n]
+        system.irr = tuple(a[:n] for a in system.irr)
+        out.append(integrate(system, compiled=True))
+    w = system.n_inputs
+    D = StepSolver(system.structure, system.newmark).receptance(input_rows(system, n - 1))
+    lo, hi = np.empty(3 * w, dtype=np.int64), np.empty(3 * w, dtype=np.int64)
+    _row_extents(D, D_CUT, lo, hi)
+    kl = ku = 0
+    for unit in system.units:
+        rows = np.concatenate([unit.inputs + d * w for d in range(3)])
+        u_lo = min(lo[rows].min(), unit.inputs.min())
+        u_hi = max(hi[rows].max(), unit.inputs.max())
+        kl, ku = max(kl, unit.inputs.max() - u_lo), max(ku, u_hi - unit.inputs.min())
+    assert w == 128 and kl + ku < 0.5 * w and kl > 15  # (banded, coupling beyond one car)
+    banded, dense = out
+    assert banded.steps_done == dense.steps_done == n
+    for name in ("q", "u", "P", "rail"):
+        x, y = getattr(banded, name), getattr(dense, name)
+        scale = np.abs(y).max()
+        assert scale > 0.0
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * scale)

@@ -56,35 +56,23 @@ def register(sub) -> None:
 
 
 def _hslm(args) -> int:
+    from vbi3d.cli.sweep import interrupted, study_inputs
     from vbi3d.config import InputError
     from vbi3d.post.hslm import format_governing, hslm_study, hslm_trains, plot_hslm
-    from vbi3d.post.sweep import Terminated, parse_values
-    from vbi3d.scenario import Scenario
-    from vbi3d.solve.output import check_folder
 
-    speeds = parse_values(args.speeds, what="--speeds")
     try:
         trains = hslm_trains(args.trains)
     except InputError as exc:
         raise InputError("", "--trains", str(exc).removeprefix("[trains] ")) from None
-    if args.workers is not None and args.workers < 1:
-        raise InputError("", "--workers", f"expected a number >= 1, got {args.workers}")
     if args.plot is not None and Path(args.plot).suffix.lower() != ".png":
         raise InputError("", "--plot", f"expected a .png file name, got {args.plot!r}")
-    folder = Path(args.output) if args.output else Path(args.scenario).with_name(
-        Path(args.scenario).stem + "_hslm")
-    if Path(args.scenario).is_file():
-        check_folder(folder, what="study folder")  # before any work
-    sc = Scenario.from_file(args.scenario)  # all input checked before any case runs
+    speeds, folder, sc = study_inputs(args, "_hslm")
     try:
         study = hslm_study(sc, speeds, folder, trains=trains, track_type=args.track_type,
                            workers=args.workers, scheduler=args.scheduler,
                            progress=not (args.quiet or args.json), force=args.force)
     except KeyboardInterrupt as exc:
-        how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
-        print(f"vbi3d: {how}; finished cases are saved in {folder}/A*/cases: run the same "
-              "command again to compute only the missing ones", file=sys.stderr)
-        return 143 if isinstance(exc, Terminated) else 130
+        return interrupted(exc, f"{folder}/A*/cases")
     except ImportError as exc:
         print(f"vbi3d: error: {exc}", file=sys.stderr)
         return 2

@@ -40,23 +40,42 @@ def register(sub) -> None:
     p.set_defaults(func=_sweep)
 
 
-def _sweep(args) -> int:
+def study_inputs(args, suffix: str):
+    """(speeds, study folder, scenario) of a study command, every argument and the scenario
+    checked before any case runs; the folder defaults to ``<scenario><suffix>`` beside it."""
     from vbi3d.config import InputError
-    from vbi3d.post.sweep import SweepError, Terminated, parse_values, sweep
+    from vbi3d.post.sweep import parse_values
     from vbi3d.scenario import Scenario
     from vbi3d.solve.output import check_folder
 
     speeds = parse_values(args.speeds, what="--speeds")
-    seeds = parse_values(args.seeds, integer=True, what="--seeds") if args.seeds else None
     if args.workers is not None and args.workers < 1:
         raise InputError("", "--workers", f"expected a number >= 1, got {args.workers}")
-    if not 0.0 <= args.percentile <= 100.0:
-        raise InputError("", "--percentile", f"expected 0-100, got {args.percentile}")
     folder = Path(args.output) if args.output else Path(args.scenario).with_name(
-        Path(args.scenario).stem + "_sweep")
+        Path(args.scenario).stem + suffix)
     if Path(args.scenario).is_file():
         check_folder(folder, what="study folder")  # before any work
-    sc = Scenario.from_file(args.scenario)  # all input checked before any case runs
+    return speeds, folder, Scenario.from_file(args.scenario)
+
+
+def interrupted(exc: KeyboardInterrupt, cases: str) -> int:
+    """Say where a stopped study's finished cases are; the exit status (143 SIGTERM, 130)."""
+    from vbi3d.post.sweep import Terminated
+
+    how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+    print(f"vbi3d: {how}; finished cases are saved in {cases}: run the same command again "
+          "to compute only the missing ones", file=sys.stderr)
+    return 143 if isinstance(exc, Terminated) else 130
+
+
+def _sweep(args) -> int:
+    from vbi3d.config import InputError
+    from vbi3d.post.sweep import SweepError, parse_values, sweep
+
+    seeds = parse_values(args.seeds, integer=True, what="--seeds") if args.seeds else None
+    if not 0.0 <= args.percentile <= 100.0:
+        raise InputError("", "--percentile", f"expected 0-100, got {args.percentile}")
+    speeds, folder, sc = study_inputs(args, "_sweep")
     t0 = time.perf_counter()
     try:
         env = sweep(sc, speeds, seeds, folder=folder, workers=args.workers,
@@ -64,10 +83,7 @@ def _sweep(args) -> int:
                     keep_histories=args.keep_histories, force=args.force,
                     progress=not args.quiet)
     except KeyboardInterrupt as exc:
-        how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
-        print(f"vbi3d: {how}; finished cases are saved in {folder}/cases: run the same "
-              "command again to compute only the missing ones", file=sys.stderr)
-        return 143 if isinstance(exc, Terminated) else 130
+        return interrupted(exc, f"{folder}/cases")
     except SweepError as exc:
         print(f"vbi3d: {exc}", file=sys.stderr)
         return 1

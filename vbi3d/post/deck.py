@@ -774,9 +774,9 @@ def _scenario_has_irregularity(result) -> bool:
 def dynamic_effect_limit(sc) -> tuple[float, str] | None:
     """Phi_3 x LM71 at mid-span [m], the smallest over the members and the trains' tracks of
     scenario ``sc``, and its label: the limit of a sweep's dynamic-effect column (EN 1991-2
-    6.4.6.5 (3); conservative where members differ), or None (``sc`` a reason it is not
-    known, or a bridge the deck model cannot describe)."""
-    if isinstance(sc, str):
+    6.4.6.5 (3); conservative where members differ), or None (``sc`` None or a reason it is
+    not known, or a bridge the deck model cannot describe)."""
+    if sc is None or isinstance(sc, str):
         return None
     from vbi3d.post.deck_model import deck_of_scenario
 

@@ -171,7 +171,7 @@ def hslm_study(scenario, speeds_kmh, folder, *, trains=TRAINS, track_type: str =
         Also when some cases failed: their trains are in ``errors`` and the verdict says the
         study is incomplete (run again to compute only those).
     """
-    from vbi3d.post.deck import DECK_ACCELERATION_LIMITS
+    from vbi3d.post.deck import DECK_ACCELERATION_LIMITS, dynamic_effect_limit
     from vbi3d.post.sweep import SweepError, sweep
     from vbi3d.scenario import Scenario
 
@@ -201,7 +201,7 @@ def hslm_study(scenario, speeds_kmh, folder, *, trains=TRAINS, track_type: str =
             envelopes[train] = _read_envelope(folder / train)
         computed[train] = count[0]
     env = envelope_over_trains(envelopes)
-    table = _checks(env, trains, track_type, _dynamic_limit(first), _acceleration_reason(first))
+    table = _checks(env, trains, track_type, dynamic_effect_limit(first), _acceleration_reason(first))
     for train, msg in errors.items():
         table.notes.append(f"HSLM-{train}: {msg}")
     summary = _summary(env, trains, track_type, table)
@@ -259,15 +259,6 @@ def envelope_over_trains(envelopes: dict) -> Envelope:
         rows.append(row)
     units = {f"{c}.train": "" for c in cols} | {"trains_missing": ""}
     return Envelope.from_rows(rows, units=units)
-
-
-def _dynamic_limit(sc):
-    """Phi_3 x LM71 at mid-span (the smallest over the members and the HSLM's track) and its
-    label, or None: the same limit as the study report's
-    (:func:`vbi3d.post.deck.dynamic_effect_limit`)."""
-    from vbi3d.post.deck import dynamic_effect_limit
-
-    return None if sc is None else dynamic_effect_limit(sc)
 
 
 def _acceleration_reason(sc) -> str:

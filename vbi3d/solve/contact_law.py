@@ -69,6 +69,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 try:
     import numba
 except ImportError:  # pragma: no cover - numba is a dependency
@@ -398,8 +400,6 @@ def wheel_blocks(Jo, nw: int, coupling: float = 1e-3):
     groups couple through ``Jo`` (N_OBS nw, N_CORR nw) by less than ``coupling`` times each
     wheel's response to its own corrections (the wheels of a wheelset fall into one group).
     Plain NumPy (set-up, not the step loop)."""
-    import numpy as np
-
     if nw == 0:
         return np.zeros(1, dtype=np.int64)
     J = np.abs(np.asarray(Jo, dtype=float)[:N_OBS * nw, :N_CORR * nw])

@@ -28,10 +28,11 @@ from vbi3d.solve.contact_set import law_failed, update_contacts
 from vbi3d.solve.divergence import mode_scales, stop_if_bad
 from vbi3d.solve.kernel import error_estimate
 from vbi3d.solve.shapes import rail_shapes
-from vbi3d.solve.system import CoupledSystem
+from vbi3d.solve.system import CoupledSystem, unit_history
 from vbi3d.solve.wheels import (
     MAX_LAW_PASSES,
     Scratch,
+    corrected_loads,
     law_pass,
     law_tolerance,
     static_corrections,
@@ -188,23 +189,13 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
             p0_lin = np.empty(w)
             hu_lin = {}
             for k, unit in enumerate(system.units):
-                f, i = unit.dofs, unit.inputs
-                hu_k = unit.Kinv @ (unit.g_f + unit.Mff @ vm[f] + unit.Cff @ vc[f]) + unit.u_const
-                hu_lin[k] = hu_k
-                Ph = unit.g_r + unit.Mrf @ vm[f] + unit.Crf @ vc[f] - unit.B @ hu_k
-                Hr, Hv, Ha = unit.H
-                p0_lin[i] = Ph + Hr @ r0[i] + Hv @ rd0[i] + Ha @ ra0[i]
+                hu_lin[k], p0_lin[unit.inputs] = unit_history(unit, vm, vc, r0, rd0, ra0)
             laws = {k: unit_law(system.units[k], c1) for k in law_units}
             jacobians = {k: laws[k][3] for k in law_units}  # (the rails held)
             q_guess = q + nm.dt * qd + 0.5 * nm.dt**2 * qa
             dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
             for _pass in range(MAX_LAW_PASSES):
-                # the corrections of the nonlinear contacts as loads of the linear step
-                p0, hu = p0_lin.copy(), dict(hu_lin)
-                for k in law_units:
-                    _, D, E, *_ = laws[k]
-                    hu[k] = hu_lin[k] + D @ corr[k]
-                    p0[system.units[k].inputs] += E @ corr[k]
+                hu, p0 = corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin)
                 step_out = _coupled_step(system, a, nm, p0, hu, psi, R1, R2, r0, rd0, ra0,
                                          kb, hist_b, q_guess, step, h, scales)
                 if isinstance(step_out, RawHistory):

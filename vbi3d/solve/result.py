@@ -550,7 +550,7 @@ def build_result(system, raw, scenario=None) -> Result:
     # wheels named after the same ids
     vehicles: dict = {}
     group_attrs: dict = {}
-    ids = unit_ids(system)
+    ids = unit_ids(system.runs, system.units)
     names_all = np.array(system.input_names, dtype=object)  # (train1/car05/axle2.left.z)
     for key, unit in zip(ids, system.units, strict=True):
         if not unit.model.n_dofs or system.analysis.interaction == "moving-load":

@@ -106,22 +106,22 @@ def path_safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "_", str(name)).strip("_") or "train"
 
 
-def unit_ids(system) -> list[str]:
-    """Stable, unique, path-safe identifiers of the system's vehicle units, in its order:
+def unit_ids(runs, units) -> list[str]:
+    """Stable, unique, path-safe identifiers of the vehicle ``units`` of ``runs``, in order:
     ``<train>/car<NN>``, NN the unit's position in its train from the front (1-based, two or
     more digits), ``<train>`` the run's name made path-safe (``train1``).  Wheel names are the
     unit's identifier and the rail input (``train1/car05/axle2.left.z``)."""
     trains: dict = {}
-    for r, run in enumerate(system.runs):
+    for r, run in enumerate(runs):
         base, k = path_safe(run.name), 2
         name = base
         while name in trains.values():  # two names made the same by path_safe
             name, k = f"{base}_{k}", k + 1
         trains[r] = name
-    count = np.bincount([u.run for u in system.units], minlength=len(system.runs))
-    seen = np.zeros(len(system.runs), dtype=int)
+    count = np.bincount([u.run for u in units], minlength=len(runs))
+    seen = np.zeros(len(runs), dtype=int)
     out = []
-    for unit in system.units:
+    for unit in units:
         seen[unit.run] += 1
         width = max(2, len(str(count[unit.run])))
         out.append(f"{trains[unit.run]}/car{seen[unit.run]:0{width}d}")
@@ -135,7 +135,6 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
     L_deck = x1_deck - x0_deck
     units, inputs = [], []
     t_end = 0.0
-    dof_names = []
     n_dofs = 0
     # speed-dependent vehicle terms (creep dampers f22 / V) are fixed once per run
     runs = [replace(run, train=run.train.at_speed(run.speed)) for run in runs]
@@ -148,8 +147,7 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
         x_entry = x0_deck if d > 0 else x1_deck
         t_in = run.entry_time + analysis.approach / v
         t_end = max(t_end, t_in + (L_deck + float(axles.max()) - first) / v)
-        for u, (model, offset) in enumerate(zip(run.train.units, run.train.unit_offsets,
-                                                strict=True)):
+        for model, offset in zip(run.train.units, run.train.unit_offsets, strict=True):
             idx = []
             for name in model.rail_names:
                 parts = name.split(".")
@@ -172,7 +170,6 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
                         weight=y_w if vertical else -track.line.height,
                         sign=1.0 if vertical else float(d),
                         side=side * d,  # +1: the track's left rail, -1: its right rail
-                        name=f"{run.name}.{model.name}#{u + 1}.{name}",
                         run=r,
                         behind=behind,
                     )
@@ -180,8 +177,15 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
                 idx.append(len(inputs) - 1)
             dofs = np.arange(n_dofs, n_dofs + model.n_dofs)
             n_dofs += model.n_dofs
-            dof_names += [f"{run.name}.{model.name}#{u + 1}.{n}" for n in model.dof_names]
             units.append(UnitBlock(model=model, run=r, inputs=np.array(idx, dtype=int), dofs=dofs))
+    # the vehicles' DOFs and rail inputs named as in the results file (train1/car05/body.z,
+    # train1/car05/axle2.left.z), so messages name what the user finds there
+    input_names, dof_names = [""] * len(inputs), [""] * n_dofs
+    for key, unit in zip(unit_ids(runs, units), units, strict=True):
+        for i, rail in zip(unit.inputs, unit.model.rail_names, strict=True):
+            input_names[i] = f"{key}/{rail}"
+        for j, dof in zip(unit.dofs, unit.model.dof_names, strict=True):
+            dof_names[j] = f"{key}/{dof}"
     t_end += analysis.free_vibration
 
     # the irregular track over the stretch the wheels cover (needed for the time step)
@@ -225,19 +229,12 @@ def build_system(bridge, tracks, runs, analysis: Analysis) -> CoupledSystem:
         input_sign=np.array([i["sign"] for i in inputs], dtype=float),
         input_vx=np.array([i["vx"] for i in inputs], dtype=float),
         input_path=path,
-        input_names=[i["name"] for i in inputs],
+        input_names=input_names,
         units=units,
         n_dofs=n_dofs,
         dof_names=dof_names,
         warnings=warnings,
     )
-    # the vehicles' DOFs and rail inputs named as in the results file (train1/car05/body.z,
-    # train1/car05/axle2.left.z), so messages name what the user finds there
-    for key, unit in zip(unit_ids(system), units, strict=True):
-        for i, rail in zip(unit.inputs, unit.model.rail_names, strict=True):
-            system.input_names[i] = f"{key}/{rail}"
-        for j, dof in zip(unit.dofs, unit.model.dof_names, strict=True):
-            system.dof_names[j] = f"{key}/{dof}"
     if any(t.structure is not None for t in tracks):
         from vbi3d.solve.track_layout import build_layout
 
@@ -446,3 +443,15 @@ def condense(unit: UnitBlock, nm: Newmark, interaction: str, open_mask: tuple = 
     for name, value in values.items():
         setattr(unit, name, value)
     unit.open_mask = tuple(open_mask)
+
+
+def unit_history(unit: UnitBlock, vm: np.ndarray, vc: np.ndarray, r0, rd0, ra0):
+    """A unit's share of the linear step (eqs. 1-2 of the module docstring), before the rails
+    move: h = K^-1 (g_f + M_ff m_f + C_ff c_f) + u_const, and its rail forces at the rails'
+    offsets, p0 = P_h + H_r r0 + H_v r0' + H_a r0'' with P_h = g_r + M_rf m_f + C_rf c_f - B h.
+    ``vm``, ``vc``: Newmark's history of all DOFs; ``r0``... of all inputs.  (h, p0)."""
+    f, i = unit.dofs, unit.inputs
+    h = unit.Kinv @ (unit.g_f + unit.Mff @ vm[f] + unit.Cff @ vc[f]) + unit.u_const
+    Ph = unit.g_r + unit.Mrf @ vm[f] + unit.Crf @ vc[f] - unit.B @ h
+    Hr, Hv, Ha = unit.H
+    return h, Ph + Hr @ r0[i] + Hv @ rd0[i] + Ha @ ra0[i]

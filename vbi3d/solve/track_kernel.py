@@ -106,6 +106,10 @@ def _lu_solve(A, piv, b):
             b[p] = t
 
 
+BANDED_BELOW = 0.5
+"""I - G D is factorised within its band when kl + ku is below this share of its order (above,
+LAPACK's dense LU is the faster); 0: always dense."""
+
 D_CUT = 1e-14
 """Entries of the receptance D below this fraction of their row's largest are taken as zero:
 a wheel's force reaches the rail 80 m away at 1e-9 of its own and 200 m away at 1e-20, so
@@ -425,7 +429,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
             x_all, r_irr, rd_irr, ra_irr,
             u_nf, u_nr, u_dof, u_in, Kinv, Mff, Cff, Mrf, Crf, Bm, Sx, Hx, g_f, g_r, u_const,
             k_unit, k_in, k_one, k_k, k_c, k_G, k_wf, k_wr, k_open, want_open,
-            has_law, law_tol, l_nw, l_D, l_E, l_Jo, l_K, l_oc, l_ou, l_ov, l_par, l_tread,
+            banded_below, has_law, law_tol, l_nw, l_D, l_E, l_Jo, l_K, l_oc, l_ou, l_ov, l_par, l_tread,
             l_blk, l_nb, l_scale,
             LC, l_Jt,
             z, zd, za, u, ud, ua,
@@ -657,7 +661,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
             for b in range(u_nr[e]):
                 ib = u_in[e, b]
                 kl, ku = max(kl, ib - lo), max(ku, hi - ib)
-        banded = kl + ku < w // 2  # (else LAPACK's dense LU is the faster)
+        banded = kl + ku < banded_below * w  # (else LAPACK's dense LU is the faster)
         for e in range(n_units):
             nr = u_nr[e]
             for a in range(nr):
@@ -1137,7 +1141,7 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
             arr["g_r"], arr["u_const"],
             arr["k_unit"], arr["k_in"], arr["k_one"], arr["k_k"], arr["k_c"], arr["k_G"],
             arr["k_wf"], arr["k_wr"], arr["k_open"], want,
-            arr["has_law"], arr["law_tol"], arr["l_nw"], arr["l_D"], arr["l_E"], arr["l_Jo"],
+            BANDED_BELOW, arr["has_law"], arr["law_tol"], arr["l_nw"], arr["l_D"], arr["l_E"], arr["l_Jo"],
             arr["l_K"], arr["l_oc"], arr["l_ou"], arr["l_ov"], arr["l_par"], arr["l_tread"],
             arr["l_blk"], arr["l_nb"], arr["l_scale"],
             arr["LC"], arr["l_Jt"],

@@ -43,12 +43,14 @@ import scipy.linalg
 import scipy.sparse.linalg as spla
 
 from vbi3d.solve.contact_set import law_failed, update_contacts
+from vbi3d.solve.system import unit_history
 from vbi3d.solve.track_law import track_jacobian, track_law
 from vbi3d.solve.track_layout import input_rows
 from vbi3d.solve.track_solver import StepSolver
 from vbi3d.solve.wheels import (
     MAX_LAW_PASSES,
     Scratch,
+    corrected_loads,
     law_pass,
     law_tolerance,
     static_corrections,
@@ -204,12 +206,9 @@ def _integrate(system, h, progress):
             Gc = np.zeros((w, 3 * w))  # G z = Gc [T z; T' z; T'' z]
             hu_lin = {}
             for k, unit in enumerate(system.units):
-                f, i = unit.dofs, unit.inputs
-                hu_lin[k] = (unit.Kinv @ (unit.g_f + unit.Mff @ vm[f] + unit.Cff @ vc[f])
-                             + unit.u_const)
-                Ph = unit.g_r + unit.Mrf @ vm[f] + unit.Crf @ vc[f] - unit.B @ hu_lin[k]
+                i = unit.inputs
+                hu_lin[k], p0_lin[i] = unit_history(unit, vm, vc, r0, rd0, ra0)
                 Hr, Hv, Ha = unit.H
-                p0_lin[i] = Ph + Hr @ r0[i] + Hv @ rd0[i] + Ha @ ra0[i]
                 v_i = vx[i]
                 Gc[np.ix_(i, i)] = Hr + c1 * Hv + c0 * Ha
                 Gc[np.ix_(i, w + i)] = (Hv + 2.0 * c1 * Ha) * v_i
@@ -226,12 +225,7 @@ def _integrate(system, h, progress):
                 rows3 = np.concatenate([i, w + i, 2 * w + i])
                 jac[k] = track_jacobian(Jo, K, Ek, D[np.ix_(rows3, i)], Gc[np.ix_(i, rows3)])
             for _pass in range(MAX_LAW_PASSES):
-                # the corrections of the nonlinear contacts as loads of the linear step
-                p0, hu = p0_lin.copy(), dict(hu_lin)
-                for k in law_units:
-                    _, Dk, Ek, *_ = laws[k]
-                    hu[k] = hu_lin[k] + Dk @ corr[k]
-                    p0[system.units[k].inputs] += Ek @ corr[k]
+                hu, p0 = corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin)
                 P = p0 + scipy.linalg.lu_solve(woodbury, Gc @ (By_h + D @ p0))
                 if not law_units:
                     break

@@ -24,7 +24,7 @@ import numpy as np
 
 from vbi3d.solve import contact_law as law
 
-__all__ = ["WheelLaws", "wheel_laws", "unit_law", "solve_law", "law_pass",
+__all__ = ["WheelLaws", "wheel_laws", "unit_law", "solve_law", "law_pass", "corrected_loads",
            "static_corrections", "law_tolerance", "Scratch"]
 
 
@@ -216,6 +216,18 @@ def solve_law(laws: WheelLaws, obs0, Jo, tread, blocks, c, tol: float, scratch: 
     return law.solve_unit(laws.n_wheels, obs0, Jo, laws.par, tread, blocks, c, s.dc,
                           tol * laws.scale, MAX_NEWTON, s.obs, s.phi, s.Jphi, s.A, s.R,
                           s.work)
+
+
+def corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin):
+    """The nonlinear contacts' corrections as loads of the linear step: (h + D c of each unit,
+    p0 + E c under its inputs), from the linear step's ``hu_lin`` (per unit) and ``p0_lin``;
+    ``laws[k]`` :func:`unit_law`'s tuple (D second, E third)."""
+    p0, hu = p0_lin.copy(), dict(hu_lin)
+    for k in law_units:
+        _, D, E, *_ = laws[k]
+        hu[k] = hu_lin[k] + D @ corr[k]
+        p0[system.units[k].inputs] += E @ corr[k]
+    return hu, p0
 
 
 def law_pass(system, law_units, laws, jacobians, corr, u1, ud1, r, rd, tol: float,
