@@ -13,6 +13,7 @@ Off the line (approach and exit track) every shape is zero: the ground does not 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -89,10 +90,29 @@ class ModeLine:
         off = (xi < -1e-12) | (xi > 1.0 + 1e-12)
         return np.where(off, -1, i), np.clip(xi, 0.0, 1.0)
 
-    def evaluate(self, x, quantity: str, derivative: int = 0) -> np.ndarray:
-        """Shape ``quantity`` (or its x-derivative) of every mode at x: array (n_modes, len(x))."""
+    def evaluate(self, x, quantity: str, derivative: int = 0, modes=None) -> np.ndarray:
+        """Shape ``quantity`` (or its x-derivative) of every mode at x: array (n_modes, len(x));
+        with ``modes`` (indices) only those rows, the same values."""
         seg, xi = self.locate(np.atleast_1d(x))
-        return _polyval(self.coef[quantity], self.length, seg, xi, derivative)
+        coef = self.coef[quantity]
+        return _polyval(coef if modes is None else coef[modes], self.length, seg, xi, derivative)
+
+    @cached_property
+    def _nonzero(self) -> dict:
+        """Per quantity, (n_modes, segments): whether the mode's polynomial there is not zero."""
+        return {q: np.any(c != 0.0, axis=2) for q, c in self.coef.items()}
+
+    def modes_on(self, lo: float, hi: float, quantities=QUANTITIES) -> np.ndarray:
+        """Indices of the modes whose ``quantities`` are not zero everywhere on [lo, hi]: the
+        others evaluate to exactly 0 (and so do their derivatives) at every x in it, so a sum
+        over modes there needs only these.  On a bridge of simply supported spans, the modes
+        of the spans that [lo, hi] touches."""
+        tol = 1e-9 * self.length  # wider than locate()'s tolerance at the segment ends
+        seg = (self.x0 - tol <= hi) & (self.x0 + self.length + tol >= lo)
+        nz = np.zeros(self.n_modes, bool)
+        for q in quantities:
+            nz |= self._nonzero[q][:, seg].any(axis=1)
+        return np.flatnonzero(nz)
 
     def combine(self, weights: dict[str, float]) -> np.ndarray:
         """Coefficients of a linear combination of quantities, e.g. z + e*rx."""

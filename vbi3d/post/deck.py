@@ -67,6 +67,39 @@ def _modal(result, key: str) -> np.ndarray:
     return np.asarray(result.data["bridge"]["modal"][key], float)
 
 
+def _peak(coords_t: np.ndarray, blocks: list, shapes, chunk: int = 1024) -> tuple:
+    """max |coords @ S| over steps and points: (value, step k, point i), the first (k, i) in
+    row-major order among equal values, as np.argmax over the whole product gives.
+
+    ``coords_t`` (modes, steps): the modal coordinates transposed (C order, so that the rows
+    of a few modes are read alone).  ``blocks`` (:meth:`DeckTrack.blocks`): runs of the points
+    with the modes that may be non-zero there; ``shapes(slice, modes)`` gives S for those rows
+    and columns.  Every other mode's shape is exactly 0 at the run's points, so the product
+    there needs only the run's modes (the same sum of the same non-zero terms).  Taken
+    ``chunk`` steps at a time, each product stays in the cache."""
+    best = None
+    n = coords_t.shape[1]
+    for sl, modes in blocks:
+        n_pts = sl.stop - sl.start
+        if not modes.size or not n_pts:
+            cand = [(0.0, 0, 0)] if n and n_pts else []
+        else:
+            c = coords_t[modes]
+            sh = shapes(sl, modes)
+            cand = []
+            for k0 in range(0, n, chunk):
+                v = c[:, k0:k0 + chunk].T @ sh
+                np.abs(v, out=v)
+                k, i = divmod(int(np.argmax(v)), n_pts)
+                cand.append((float(v[k, i]), k0 + k, i))
+        for val, k, i in cand:
+            if best is None or val > best[0] or (val == best[0] and k < best[1]):
+                best = (val, k, i + sl.start)
+    if best is None:
+        raise ValueError("no steps or no points: nothing to take the largest of")
+    return best
+
+
 def _member_points(m, step: float) -> np.ndarray:
     """Points of a member; the last just inside it (at a joint x1 is the next span's)."""
     x = grid(m.x0, m.x1, step)
@@ -96,6 +129,7 @@ def deck_acceleration(result, deck: Deck, *, track_type: str = "ballasted",
     if method not in ("modes", "lowpass"):
         raise ValueError(f"method must be 'modes' or 'lowpass', got {method!r}")
     qa = _modal(result, "qa")
+    qa_t = np.ascontiguousarray(qa.T)
     f = deck.frequencies
     fs = _fs(result)
     best, per_member, notes = None, [], []
@@ -108,23 +142,30 @@ def deck_acceleration(result, deck: Deck, *, track_type: str = "ballasted",
         if f.max() < fmax * (1 - 1e-9):
             raise NotEvaluated(f"{m.name}: f_max = {fmax:.4g} Hz ({how}) but the modes stop at "
                                f"{f.max():.4g} Hz; compute modes up to f_max")
+        filtered = False
         if method == "modes":
             keep = f <= fmax * (1 + 1e-9)
-            a_modal = qa[:, keep]
         else:
             keep = np.ones(f.size, bool)
-            if fmax < 0.49 * fs:
-                a_modal = lowpass(qa, fs, fmax, order=order) if qa.shape[0] else qa
-            else:
-                a_modal = qa
+            filtered = fmax < 0.49 * fs and qa.shape[0]
+            if fmax >= 0.49 * fs:
                 notes.append(f"{m.name}: f_max {fmax:.4g} Hz above what the time step resolves;"
                              " not filtered")
         x = _member_points(m, step)
         m_best = None
         for tr in deck.tracks.values():
-            a = a_modal @ tr.shapes(x, "z")[keep]
-            k, i = np.unravel_index(int(np.argmax(np.abs(a))), a.shape)
-            cand = (float(abs(a[k, i])), tr.name, float(x[i]), k)
+            # the kept modes that are not zero on the member (the filter acts on each mode
+            # alone, so filtering only these is the same)
+            modes = tr.modes_on(float(x[0]), float(x[-1]), "z")
+            modes = modes[keep[modes]]
+            a_t, rows = qa_t, modes
+            if filtered and modes.size:
+                a_t = np.ascontiguousarray(lowpass(qa[:, modes], fs, fmax, order=order).T)
+                rows = np.arange(modes.size)
+            val, k, i = _peak(a_t, [(slice(0, x.size), rows)],
+                              lambda sl, _, tr=tr, x=x, modes=modes:
+                              tr.shapes(x[sl], "z", modes=modes))
+            cand = (val, tr.name, float(x[i]), k)
             m_best = cand if m_best is None or cand[0] > m_best[0] else m_best
         per_member.append(f"{m.name}: {m_best[0]:.3g} m/s2 (f_max {fmax:.4g} Hz, {how}, "
                           f"{int(keep.sum())} modes)")
@@ -165,9 +206,9 @@ def _twist_windows(tr, base: float, step: float) -> np.ndarray:
     return grid(line.x_start - base, line.x_end, step, np.concatenate([nodes, nodes - base]))
 
 
-def _twist_shapes(tr, x, base: float, gauge: float) -> np.ndarray:
+def _twist_shapes(tr, x, base: float, gauge: float, modes=None) -> np.ndarray:
     """Change of cross level over [x, x + base] per unit modal coordinate (modes, len(x))."""
-    return gauge * (tr.shapes(x + base, "rx") - tr.shapes(x, "rx"))
+    return gauge * (tr.shapes(x + base, "rx", modes=modes) - tr.shapes(x, "rx", modes=modes))
 
 
 def _torsion_in(result, deck: Deck, *, run: bool) -> None:
@@ -193,14 +234,16 @@ def deck_twist(result, deck: Deck, *, speed_kmh: float | None = None, gauge: flo
     [m] (1.435 m standard gauge), over the whole deck, joints and deck ends included.
     """
     _torsion_in(result, deck, run=True)
-    q = _modal(result, "q")
+    q_t = np.ascontiguousarray(_modal(result, "q").T)
+    ends = [e for m in deck.members for e in (m.x0, m.x1, m.x0 - base, m.x1 - base)]
     best = None
     for tr in deck.tracks.values():
         x = _twist_windows(tr, base, step)
-        tw = np.abs(q @ _twist_shapes(tr, x, base, gauge))
-        k, i = np.unravel_index(int(np.argmax(tw)), tw.shape)
-        if best is None or tw[k, i] > best[0]:
-            best = (float(tw[k, i]), tr.name, float(x[i]), k)
+        val, k, i = _peak(q_t, tr.blocks(x, "rx", ends, base),
+                          lambda sl, modes, tr=tr, x=x: _twist_shapes(tr, x[sl], base, gauge,
+                                                                      modes))
+        if best is None or val > best[0]:
+            best = (val, tr.name, float(x[i]), k)
     val, track, x, k = best
     lim, vtxt, _ = _speed_limit(result, speed_kmh)
     return make_row(
@@ -650,12 +693,15 @@ def _run_lateral(result, deck: Deck) -> str:
     q = result.data.get("bridge", {}).get("modal", {}).get("q")
     if q is None or not np.size(q):
         return "the run's lateral deflection is not in the file"
-    q = np.asarray(q, float)
+    q_t = np.ascontiguousarray(np.asarray(q, float).T)
     best = None
     for m in deck.members:
         x = _member_points(m, 0.5)
         for tr in deck.tracks.values():
-            d = float(np.abs(q @ tr.shapes(x, "y")).max(initial=0.0))
+            d = 0.0
+            if q_t.shape[1]:
+                d = _peak(q_t, tr.blocks(x, "y"),
+                          lambda sl, modes, tr=tr, x=x: tr.shapes(x[sl], "y", modes=modes))[0]
             best = (d, m, tr.name) if best is None or d > best[0] else best
     d, m, tr = best
     return f"the run's own largest lateral deflection: {1e3 * d:.3g} mm (track {tr}, {m.name})"
@@ -709,21 +755,25 @@ def dynamic_factor(result, deck: Deck, *, maintenance: str = "standard",
     smooth = not _scenario_has_irregularity(result)
     xl = _load_grid(deck, 0.1)
     xg = np.arange(deck.x_range[0] - 1.0, deck.x_range[1] + 1.0 + spacing / 2, spacing)
+    wheels = {name: _WheelPaths(xw, [j for j, t in enumerate(tracks) if t == name])
+              for name in set(tracks) - {None}}
     best = None
     for m in deck.members:
         x_mid = np.array([0.5 * (m.x0 + m.x1)])
         phi, how = _phi(deck, maintenance, [m])
         n0 = m.vertical_hz[0] if m.vertical_hz else float(deck.frequencies[0])
         p1, p2 = annex_c_factors(v / 3.6, _l_phi(m)[0], n0)
-        for name in set(tracks) - {None}:
+        for name in wheels:
             tr = deck.tracks[name]
-            cols = [j for j, t in enumerate(tracks) if t == name]
             sh = tr.shapes(x_mid, "z")[:, 0]
-            y_dyn = float(np.max(np.abs(q @ sh)))
-            # static wheel loads on the output's influence line (zero off the deck)
-            line = _influence(deck, sh[:, None], tr, xg)[0]
-            y_st = float(np.max(np.abs(np.interp(xw[:, cols], xg, line, left=0.0, right=0.0)
-                                       @ q0[cols])))
+            on = np.flatnonzero(sh)  # the modes seen at mid-span: the others add exact zeros
+            y_dyn = float(np.max(np.abs(q[:, on] @ sh[on])))
+            # static wheel loads on the output's influence line (zero off the deck, and where
+            # none of the modes seen at mid-span moves)
+            line = np.zeros(xg.size)
+            if on.size:
+                line = -(sh[on] / deck.omega2[on]) @ tr.shapes(xg, "z", modes=on)
+            y_st = float(np.max(np.abs(wheels[name].static(xg, line, q0))))
             if y_st <= 0:
                 continue
             lm71, _, _ = _lm71_static(deck, -sh[:, None], tr, xl, 0.1, signs=(1.0,))
@@ -744,6 +794,46 @@ def dynamic_factor(result, deck: Deck, *, maintenance: str = "standard",
                                                  "not added: the run's irregularity is in "
                                                  "phi'_dyn") + f"; factor {factor:.3f}; a "
               "failure means the dynamic analysis, not LM71 x Phi, governs the design"))
+
+
+class _WheelPaths:
+    """The positions x (steps, wheels) of some wheels, for sums over them of a function of x
+    that is zero outside an interval: each wheel moves along the track (monotonic x), so the
+    steps it spends inside are one run, found by bisection."""
+
+    def __init__(self, x: np.ndarray, cols: list):
+        self.x = np.ascontiguousarray(np.asarray(x, float)[:, cols].T)  # (wheels, steps)
+        self.cols = np.asarray(cols, int)
+        d = np.diff(self.x, axis=1)
+        self.up = np.all(d >= 0, axis=1)
+        self.down = ~self.up & np.all(d <= 0, axis=1)
+
+    def static(self, xg: np.ndarray, line: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        """sum_w q0_w line(x_w(t)) (steps,), line linear between the points xg and zero
+        outside them (np.interp), from the steps where line(x_w) may be non-zero only."""
+        n = self.x.shape[1]
+        nz = np.flatnonzero(line)
+        if not nz.size:
+            return np.zeros(n)
+        lo = xg[max(nz[0] - 1, 0)]  # line(x) = 0 exactly for x <= lo and x >= hi
+        hi = xg[min(nz[-1] + 1, xg.size - 1)]
+        rows, steps = [], []
+        for w, xw in enumerate(self.x):
+            if self.up[w]:
+                a, b = np.searchsorted(xw, lo, "right"), np.searchsorted(xw, hi, "left")
+            elif self.down[w]:
+                r = xw[::-1]
+                a, b = n - np.searchsorted(r, hi, "left"), n - np.searchsorted(r, lo, "right")
+            else:
+                a, b = 0, n
+            if b > a:
+                rows.append(np.full(b - a, w))
+                steps.append(np.arange(a, b))
+        if not rows:
+            return np.zeros(n)
+        rows, steps = np.concatenate(rows), np.concatenate(steps)
+        vals = np.interp(self.x[rows, steps], xg, line, left=0.0, right=0.0)
+        return np.bincount(steps, weights=vals * q0[self.cols[rows]], minlength=n)
 
 
 def lm71_midspan_deflections(deck: Deck, *, maintenance: str = "standard",

@@ -26,6 +26,9 @@ from vbi3d.post.verdict import NotEvaluated
 
 __all__ = ["Deck", "DeckTrack", "Member", "deck_of", "deck_of_scenario", "grid"]
 
+#: the line quantities of each rail-level shape of a track
+_PARTS = {"z": ("z", "rx"), "y": ("y", "rx"), "rx": ("rx",)}
+
 
 @dataclass(frozen=True)
 class DeckTrack:
@@ -36,14 +39,32 @@ class DeckTrack:
     eccentricity: float = 0.0
     height: float = 0.0
 
-    def shapes(self, x, quantity: str = "z", derivative: int = 0) -> np.ndarray:
-        """Rail-level shapes (modes, len(x)): ``z`` = z + e rx, ``y`` = y - h rx, ``rx``."""
+    def shapes(self, x, quantity: str = "z", derivative: int = 0, modes=None) -> np.ndarray:
+        """Rail-level shapes (modes, len(x)): ``z`` = z + e rx, ``y`` = y - h rx, ``rx``; with
+        ``modes`` (indices) only those rows."""
         ev = self.line.evaluate
         if quantity == "z":
-            return ev(x, "z", derivative) + self.eccentricity * ev(x, "rx", derivative)
+            return (ev(x, "z", derivative, modes)
+                    + self.eccentricity * ev(x, "rx", derivative, modes))
         if quantity == "y":
-            return ev(x, "y", derivative) - self.height * ev(x, "rx", derivative)
-        return ev(x, quantity, derivative)
+            return ev(x, "y", derivative, modes) - self.height * ev(x, "rx", derivative, modes)
+        return ev(x, quantity, derivative, modes)
+
+    def modes_on(self, lo: float, hi: float, quantity: str = "z") -> np.ndarray:
+        """Indices of the modes whose rail-level ``quantity`` may be non-zero on [lo, hi] [m]
+        (:meth:`ModeLine.modes_on`); every other mode's shape is exactly 0 there."""
+        return self.line.modes_on(lo, hi, _PARTS[quantity])
+
+    def blocks(self, x, quantity: str = "z", cuts=(), reach: float = 0.0) -> list:
+        """The sorted points x cut at ``cuts`` [m] into runs, each with the modes that may be
+        non-zero over it (and ``reach`` [m] beyond its last point): [(slice, modes)].  A sum
+        over modes at the points of a run needs only its modes: on a bridge of simply
+        supported spans, with the span ends among the cuts, those of one span (or two)."""
+        x = np.asarray(x, float)
+        edges = np.unique(np.concatenate([[0, x.size], np.searchsorted(x, np.asarray(
+            cuts, float))]))
+        return [(slice(a, b), self.modes_on(float(x[a]), float(x[b - 1]) + reach, quantity))
+                for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
 
 
 @dataclass(frozen=True)
@@ -150,15 +171,22 @@ def _member_edges(scenario: dict, x0: float, x1: float, members_m) -> tuple[list
 
 
 def _shares(line: ModeLine, quantity: str, edges: list, h: float = 0.05) -> np.ndarray:
-    """Share (modes, members) of each mode's int phi^2 dx that lies in each member."""
+    """Share (modes, members) of each mode's int phi^2 dx that lies in each member (each sum
+    over the modes not zero there, :meth:`ModeLine.modes_on`)."""
     x = grid(line.x_start, line.x_end, h)
-    f2 = line.evaluate(x, quantity) ** 2
     w = np.gradient(x)  # trapezoid-like weights
-    total = f2 @ w
-    out = np.zeros((f2.shape[0], len(edges)))
+    total = np.zeros(line.n_modes)
+    out = np.zeros((line.n_modes, len(edges)))
+    cuts = np.searchsorted(x, sorted({e for ab in edges for e in ab}))
+    bounds = np.unique(np.concatenate([[0, x.size], cuts]))
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):  # disjoint runs of x
+        modes = line.modes_on(float(x[a]), float(x[b - 1]), (quantity,))
+        f2 = line.evaluate(x[a:b], quantity, modes=modes) ** 2
+        total[modes] += f2 @ w[a:b]
     for k, (a, b) in enumerate(edges):
         m = (x >= a) & (x <= b)
-        out[:, k] = f2[:, m] @ w[m]
+        modes = line.modes_on(a, b, (quantity,))
+        out[modes, k] = (line.evaluate(x[m], quantity, modes=modes) ** 2) @ w[m]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(total[:, None] > 0, out / total[:, None], 0.0)
 
