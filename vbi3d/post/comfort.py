@@ -17,6 +17,7 @@ internally and converts.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -155,7 +156,14 @@ def _digital(b, a, fs: float) -> np.ndarray:
 
 def weighting_filter(name: str | Weighting, fs: float, *, band_limit: bool = True) -> np.ndarray:
     """Digital weighting filter (second-order sections) at sampling rate fs [Hz], by bilinear transform."""
-    b, a = weighting_analog(name, band_limit=band_limit, fs=fs)
+    return _weighting_filter(_get(name), float(fs), bool(band_limit)).copy()
+
+
+@lru_cache(maxsize=64)
+def _weighting_filter(w: Weighting, fs: float, band_limit: bool) -> np.ndarray:
+    """:func:`weighting_filter`, designed once per weighting, rate and band limit (the same
+    filter for every signal of a run and every run of a sweep); not to be written to."""
+    b, a = weighting_analog(w, band_limit=band_limit, fs=fs)
     return _digital(b, a, fs)
 
 
@@ -163,7 +171,8 @@ def weight(signal, fs: float, name: str | Weighting, *, band_limit: bool = True)
     """Frequency-weighted acceleration (causal filter, zero initial state) [same unit as signal]."""
     from scipy.signal import sosfilt
 
-    return sosfilt(weighting_filter(name, fs, band_limit=band_limit), np.asarray(signal, float))
+    return sosfilt(_weighting_filter(_get(name), float(fs), bool(band_limit)),
+                   np.asarray(signal, float))
 
 
 # -- Sperling ---------------------------------------------------------------------------------
@@ -217,7 +226,7 @@ def sperling(a, fs: float, direction: str = "vertical", *, method: str = "spectr
     if method == "filter":
         from scipy.signal import sosfilt
 
-        aw = sosfilt(sperling_filter(fs, direction), a - a.mean())
+        aw = sosfilt(_sperling_filter(float(fs), direction), a - a.mean())
         return float(4.42 * np.sqrt(np.mean(aw**2)) ** 0.3)
     raise ValueError(f"method must be 'spectrum' or 'filter', got {method!r}")
 
@@ -240,6 +249,11 @@ def sperling_weighting(direction: str = "vertical") -> tuple[np.ndarray, np.ndar
 
 def sperling_filter(fs: float, direction: str = "vertical") -> np.ndarray:
     """Digital B_s / B_w weighting (second-order sections), bilinear transform at fs [Hz]."""
+    return _sperling_filter(float(fs), direction).copy()
+
+
+@lru_cache(maxsize=64)
+def _sperling_filter(fs: float, direction: str) -> np.ndarray:
     b, a = sperling_weighting(direction)
     return _digital(b, a, fs)
 
