@@ -114,6 +114,18 @@ class ModeLine:
             nz |= self._nonzero[q][:, seg].any(axis=1)
         return np.flatnonzero(nz)
 
+    def extent(self, modes, quantities=QUANTITIES) -> tuple[float, float] | None:
+        """(lo, hi) [m]: the given modes' ``quantities`` are exactly 0 at every x below lo and
+        above hi (lo and hi widened past locate()'s tolerance); None: 0 everywhere."""
+        seg = np.zeros(len(self.x0), bool)
+        for q in quantities:
+            seg |= self._nonzero[q][modes].any(axis=0)
+        if not seg.any():
+            return None
+        tol = 1e-9 * float(self.length.max())
+        return (float(self.x0[seg].min()) - tol,
+                float((self.x0 + self.length)[seg].max()) + tol)
+
     def combine(self, weights: dict[str, float]) -> np.ndarray:
         """Coefficients of a linear combination of quantities, e.g. z + e*rx."""
         return sum(w * self.coef[q] for q, w in weights.items())

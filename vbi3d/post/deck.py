@@ -771,8 +771,11 @@ def dynamic_factor(result, deck: Deck, *, maintenance: str = "standard",
             # static wheel loads on the output's influence line (zero off the deck, and where
             # none of the modes seen at mid-span moves)
             line = np.zeros(xg.size)
-            if on.size:
-                line = -(sh[on] / deck.omega2[on]) @ tr.shapes(xg, "z", modes=on)
+            ext = tr.line.extent(on, ("z", "rx")) if on.size else None
+            if ext is not None:
+                inside = (xg >= ext[0]) & (xg <= ext[1])
+                line[inside] = -(sh[on] / deck.omega2[on]) @ tr.shapes(xg[inside], "z",
+                                                                        modes=on)
             y_st = float(np.max(np.abs(wheels[name].static(xg, line, q0))))
             if y_st <= 0:
                 continue
@@ -805,8 +808,20 @@ class _WheelPaths:
         self.x = np.ascontiguousarray(np.asarray(x, float)[:, cols].T)  # (wheels, steps)
         self.cols = np.asarray(cols, int)
         d = np.diff(self.x, axis=1)
-        self.up = np.all(d >= 0, axis=1)
-        self.down = ~self.up & np.all(d <= 0, axis=1)
+        up = np.all(d >= 0, axis=1)
+        self.down = ~up & np.all(d <= 0, axis=1)
+        self.other = ~up & ~self.down  # not monotonic: every step
+        self.rising = self.x.copy()  # each wheel's positions in rising order
+        self.rising[self.down] = self.x[self.down, ::-1]
+
+    def _runs(self, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+        """Each wheel's steps a <= k < b with lo < x < hi (every step where not monotonic)."""
+        n = self.x.shape[1]
+        a = _bisect(self.rising, lo, right=True)
+        b = _bisect(self.rising, hi, right=False)
+        a[self.down], b[self.down] = n - b[self.down], n - a[self.down]
+        a[self.other], b[self.other] = 0, n
+        return a, np.maximum(b, a)
 
     def static(self, xg: np.ndarray, line: np.ndarray, q0: np.ndarray) -> np.ndarray:
         """sum_w q0_w line(x_w(t)) (steps,), line linear between the points xg and zero
@@ -815,25 +830,29 @@ class _WheelPaths:
         nz = np.flatnonzero(line)
         if not nz.size:
             return np.zeros(n)
-        lo = xg[max(nz[0] - 1, 0)]  # line(x) = 0 exactly for x <= lo and x >= hi
-        hi = xg[min(nz[-1] + 1, xg.size - 1)]
-        rows, steps = [], []
-        for w, xw in enumerate(self.x):
-            if self.up[w]:
-                a, b = np.searchsorted(xw, lo, "right"), np.searchsorted(xw, hi, "left")
-            elif self.down[w]:
-                r = xw[::-1]
-                a, b = n - np.searchsorted(r, hi, "left"), n - np.searchsorted(r, lo, "right")
-            else:
-                a, b = 0, n
-            if b > a:
-                rows.append(np.full(b - a, w))
-                steps.append(np.arange(a, b))
-        if not rows:
-            return np.zeros(n)
-        rows, steps = np.concatenate(rows), np.concatenate(steps)
+        # line(x) = 0 exactly for x <= lo and for x >= hi
+        a, b = self._runs(xg[max(nz[0] - 1, 0)], xg[min(nz[-1] + 1, xg.size - 1)])
+        size = b - a
+        rows = np.repeat(np.arange(a.size), size)
+        steps = np.arange(int(size.sum())) + np.repeat(a - (np.cumsum(size) - size), size)
         vals = np.interp(self.x[rows, steps], xg, line, left=0.0, right=0.0)
         return np.bincount(steps, weights=vals * q0[self.cols[rows]], minlength=n)
+
+
+def _bisect(rows: np.ndarray, v: float, *, right: bool) -> np.ndarray:
+    """np.searchsorted(row, v, "right" or "left") of every row of ``rows`` (each rising)."""
+    n = rows.shape[1]
+    lo, hi = np.zeros(rows.shape[0], int), np.full(rows.shape[0], n)
+    idx = np.arange(rows.shape[0])
+    while True:
+        open_ = lo < hi
+        if not open_.any():
+            return lo
+        mid = (lo + hi) // 2
+        x = rows[idx, np.minimum(mid, n - 1)]
+        after = (x <= v) if right else (x < v)  # v lies after mid
+        lo = np.where(open_ & after, mid + 1, lo)
+        hi = np.where(open_ & ~after, mid, hi)
 
 
 def lm71_midspan_deflections(deck: Deck, *, maintenance: str = "standard",
