@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse import csgraph
@@ -32,6 +33,18 @@ __all__ = ["FrameBridge", "FrameModes", "element_matrices"]
 # 10x faster at 80 DOFs and even at 300 (benchmarks/setup_small.py, "eigen-solver").
 _DENSE_LIMIT = 300
 _SIGMA = -1.0  # the shift [rad^2/s^2]: just below zero, safe even when a mechanism leaves K singular
+_DSYGVD = scipy.linalg.lapack.dsygvd
+_DSYGVX = scipy.linalg.lapack.dsygvx
+# Two structures, or a structure and its mirror image, are taken as equal where their matrices
+# agree to this fraction of sqrt(A_ii A_jj) in every entry A_ij: the round-off of the nodes'
+# positions (1e-16 of x over an element's length, to the third power in the stiffness) and of
+# the assembly, far below what changes a frequency by 1e-10.
+_MATCH_TOL = 1e-12
+# The sign of each nodal DOF (ux, uy, uz, rx, ry, rz) under the mirror x -> -x ...
+_MIRROR = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
+# ... and the sign that maps vertical bending (uz, ry: dw/dx = -ry) onto the lateral bending
+# convention (uy, rz: dv/dx = +rz), so that the two bendings of one section compare as equal.
+_CANON = np.array([1.0, 1.0, 1.0, 1.0, -1.0, 1.0])
 
 # Local DOF indices of the two bending planes and the sign that maps the rotation DOF to the
 # slope of the Hermite field (vertical: dw/dx = -ry, lateral: dv/dx = +rz).
@@ -71,42 +84,46 @@ def _hermite_m(L):
     ], -2) * (L / 420.0)[..., None, None]
 
 
-def _element_arrays(props: np.ndarray, L: np.ndarray, lumped: bool):
-    """Stiffness and mass (ne, 12, 12) of ne elements at once.
+def _element_entries(props: np.ndarray, L: np.ndarray, lumped: bool):
+    """Stiffness and mass entries (ne, 40) of ne elements at once, in the order of ``_PATTERN``
+    (axial 2 x 2, torsion 2 x 2, vertical and lateral bending 4 x 4, each row by row): the
+    only entries of an element's 12 x 12 matrices that are not zero.
 
     ``props`` (ne, 8) holds the section properties in the order of ``_PROPS``, ``L`` (ne,) the
     lengths [m]."""
     E, G, A, Iy, Iz, J, mass, polar = props.T
     ne = len(L)
-    k = np.zeros((ne, 12, 12))
-    m = np.zeros((ne, 12, 12))
-    bar = np.array([[1.0, -1.0], [-1.0, 1.0]])
-    bar_m = np.array([[2.0, 1.0], [1.0, 2.0]])[None] * (L / 6.0)[:, None, None]
-    for idx, stiff, inertia in ((_AXIAL, E * A, mass), (_TORSION, G * J, polar)):
-        k[:, idx[:, None], idx] += (stiff / L)[:, None, None] * bar
-        m[:, idx[:, None], idx] += inertia[:, None, None] * bar_m
-    hk, hm = _hermite_k(L), _hermite_m(L)
-    for (idx, sign), EI in ((_VERTICAL, E * Iy), (_LATERAL, E * Iz)):
-        T = np.outer(sign, sign)  # T @ X @ T for T = diag(sign): a sign per entry, exact
-        k[:, idx[:, None], idx] += EI[:, None, None] * (T * hk)
-        m[:, idx[:, None], idx] += mass[:, None, None] * (T * hm)
+    bar = np.array([1.0, -1.0, -1.0, 1.0])
+    bar_m = np.array([2.0, 1.0, 1.0, 2.0])[None] * (L / 6.0)[:, None]
+    hk, hm = _hermite_k(L).reshape(ne, 16), _hermite_m(L).reshape(ne, 16)
+    k, m = [], []
+    for stiff, inertia in ((E * A, mass), (G * J, polar)):
+        k.append((stiff / L)[:, None] * bar)
+        m.append(inertia[:, None] * bar_m)
+    for (_, sign), EI in ((_VERTICAL, E * Iy), (_LATERAL, E * Iz)):
+        T = np.outer(sign, sign).ravel()  # T @ X @ T for T = diag(sign): a sign per entry, exact
+        k.append(EI[:, None] * (T * hk))
+        m.append(mass[:, None] * (T * hm))
     if lumped:
         # HRZ: keep the diagonal, scale translations to the element mass (rotations alike).
-        d = np.diagonal(m, axis1=1, axis2=2).copy()
-        for idx, total in ((_AXIAL, mass * L), (_TORSION, polar * L)):
-            d[:, idx] *= (total / d[:, idx].sum(axis=1))[:, None]
-        for idx, _ in (_VERTICAL, _LATERAL):
-            d[:, idx] *= (mass * L / d[:, idx[[0, 2]]].sum(axis=1))[:, None]
-        m = np.zeros_like(m)
-        m[:, np.arange(12), np.arange(12)] = d
-    return k, m
+        for i, total in ((0, mass * L), (1, polar * L)):
+            d = m[i][:, [0, 3]]
+            m[i] = np.zeros_like(m[i])
+            m[i][:, [0, 3]] = d * (total / d.sum(axis=1))[:, None]
+        for i in (2, 3):
+            d = m[i][:, [0, 5, 10, 15]]
+            m[i] = np.zeros_like(m[i])
+            m[i][:, [0, 5, 10, 15]] = d * (mass * L / d[:, [0, 2]].sum(axis=1))[:, None]
+    return np.concatenate(k, axis=1), np.concatenate(m, axis=1)
 
 
 def element_matrices(s: Section, L: float, *, lumped: bool = False):
     """Stiffness and mass (12 x 12) of a frame element of length L [m] along x."""
     props = np.array([[getattr(s, p) for p in _PROPS]], dtype=float)
-    k, m = _element_arrays(props, np.array([float(L)]), lumped)
-    return k[0], m[0]
+    kv, mv = _element_entries(props, np.array([float(L)]), lumped)
+    k, m = np.zeros((12, 12)), np.zeros((12, 12))
+    k[_PATTERN], m[_PATTERN] = kv[0], mv[0]
+    return k, m
 
 
 def _eigs(K, M, n_modes, max_frequency):
@@ -115,15 +132,21 @@ def _eigs(K, M, n_modes, max_frequency):
     Both solvers work on the inverted problem M v = mu (K - sigma M) v, mu = 1 / (lambda - sigma),
     whose largest mu are the wanted modes: their error is round-off relative to the lowest
     lambda, where the direct problem's is round-off relative to the highest (on a fine mesh of a
-    stiff deck, 1e-9 of f_1 at 40 elements, 1e-5 at 320).  ``K``, ``M``: dense arrays (LAPACK)
-    or sparse matrices (ARPACK)."""
+    stiff deck, 1e-9 of f_1 at 40 elements, 1e-5 at 320).  ``K``, ``M``: dense arrays (LAPACK's
+    dsygvd, or dsygvx for a few of many, called directly: ``scipy.linalg.eigh`` adds its checks
+    to every call) or sparse matrices (ARPACK)."""
     n = K.shape[0]
     w2 = None if max_frequency is None else (2 * np.pi * max_frequency) ** 2
     if not sp.issparse(K):
         want = n if n_modes is None else min(n_modes, n)
-        subset = {"subset_by_index": [n - want, n - 1]} if want < n and n > 150 else {}
-        mu, vec = scipy.linalg.eigh(M, K - _SIGMA * M, check_finite=False, overwrite_a=True,
-                                    overwrite_b=True, driver="gvx" if subset else "gvd", **subset)
+        B = K - _SIGMA * M
+        if want < n and n > 150:
+            mu, vec, _, _, info = _DSYGVX(M, B, range="I", il=n - want + 1, iu=n)
+            mu, vec = mu[:want], vec[:, :want]
+        else:
+            mu, vec, info = _DSYGVD(M, B)
+        if info:
+            raise np.linalg.LinAlgError(f"LAPACK's generalized eigen-solver failed (info {info})")
         lam, vec = 1.0 / mu[::-1] + _SIGMA, vec[:, ::-1]
         keep = want if w2 is None else int(np.searchsorted(lam, w2, "right"))
         return lam[:keep], vec[:, :keep]
@@ -137,6 +160,65 @@ def _eigs(K, M, n_modes, max_frequency):
         keep = lam <= w2
         lam, vec = lam[keep], vec[:, keep]
     return lam, vec
+
+
+def _scale(A):
+    """sqrt(A_ii A_jj): the size of the terms that make up A_ij (each element matrix is positive
+    semi-definite, so none of its entries exceeds it), the yardstick of A's round-off; None
+    where a diagonal entry is not positive."""
+    d = np.diagonal(A)
+    if not np.all(d > 0):
+        return None
+    r = np.sqrt(d)
+    return np.outer(r, r)
+
+
+def _agree(A, B, scale) -> bool:
+    """A and B equal to round-off: every entry within ``_MATCH_TOL`` of its ``scale``."""
+    return bool(np.all(np.abs(A - B) <= _MATCH_TOL * scale))
+
+
+def _mirror_bases(x, dofs, K, M, scales):
+    """The bases (Q_sym, Q_anti) of the symmetric and antisymmetric motions of a structure that
+    its mirror image about its middle leaves unchanged, or None.
+
+    The mirror x -> x_a + x_b - x maps a node's DOF to the same DOF of its image node, with the
+    sign ``_MIRROR`` (ux and the bending rotations change sign).  Where P^T K P = K and
+    P^T M P = M for that signed permutation P (to round-off: ``_agree``), the modes are
+    symmetric (P v = v) or antisymmetric (P v = -v), and the congruences Q^T K Q, Q^T M Q give
+    the two eigen-problems, each of half the DOFs."""
+    n = len(dofs)
+    nodes = dofs // 6
+    xs = x[nodes]
+    order = np.argsort(xs, kind="stable")
+    xo = xs[order]
+    if not np.all(np.abs(xo + xo[::-1] - (xo[0] + xo[-1])) <= 1e-9 * (1.0 + abs(xo[-1]))):
+        return None
+    image_node = np.empty_like(nodes)
+    image_node[order] = nodes[order[::-1]]
+    image = 6 * image_node + dofs % 6
+    p = np.searchsorted(dofs, image)
+    if np.any(p >= n) or np.any(dofs[np.minimum(p, n - 1)] != image):
+        return None
+    sign = _MIRROR[dofs % 6]
+    ss = np.outer(sign, sign)
+    for A, scale in zip((K, M), scales, strict=True):
+        if not _agree(A[np.ix_(p, p)] * ss, A, scale):
+            return None
+    k = np.arange(n)
+    first = k < p
+    on_self = k == p
+    bases = []
+    for cols, s in ((np.flatnonzero(first | (on_self & (sign > 0))), 1.0),
+                    (np.flatnonzero(first | (on_self & (sign < 0))), -1.0)):
+        Q = np.zeros((n, len(cols)))
+        j = np.arange(len(cols))
+        pair = p[cols] != cols
+        Q[cols, j] = np.where(pair, np.sqrt(0.5), 1.0)  # orthonormal columns
+        Q[p[cols[pair]], j[pair]] = s * np.sqrt(0.5) * sign[cols[pair]]
+        if len(cols):
+            bases.append(Q)
+    return bases
 
 
 _BLAS = []
@@ -339,12 +421,13 @@ class FrameBridge:
         """The element matrices' non-zero entries: global rows, columns, stiffness, mass."""
         if "entries" not in self._cache:
             a, b = self.elements[:, 0], self.elements[:, 1]
-            k, m = _element_arrays(self._props(), self.x[b] - self.x[a], self.lumped_mass)
-            dofs = np.concatenate([6 * a[:, None] + np.arange(6), 6 * b[:, None] + np.arange(6)],
-                                  axis=1)
+            kv, mv = _element_entries(self._props(), self.x[b] - self.x[a], self.lumped_mass)
+            # global DOF of local DOF i (0-11) of each element: 6 * node + i % 6
             I, J = _PATTERN
-            self._cache["entries"] = (dofs[:, I].ravel(), dofs[:, J].ravel(),
-                                      k[:, I, J].ravel(), m[:, I, J].ravel())
+            base = np.where(_PATTERN[0] < 6, 0, 1), np.where(_PATTERN[1] < 6, 0, 1)
+            ends = self.elements * 6
+            self._cache["entries"] = ((ends[:, base[0]] + I % 6).ravel(),
+                                      (ends[:, base[1]] + J % 6).ravel(), kv.ravel(), mv.ravel())
         return self._cache["entries"]
 
     def assemble(self):
@@ -465,18 +548,15 @@ class FrameBridge:
         if (n_modes is None) == (max_frequency is None):
             raise ValueError("give exactly one of n_modes and max_frequency")
         structs, lams, owner = [], [], []
-        solved: dict = {}  # identical structures (equal spans in series) are solved once
+        solved: list = []  # dense structures solved: (n, K, M, scales, lam, vec), canonical signs
         with _one_blas_thread():
             for dofs, K, M in self.structures():
-                key = None if sp.issparse(K) else (K.shape[0], K.tobytes(), M.tobytes())
-                M_kept = M if key is None else M.copy()  # (the dense solve overwrites M)
-                if key is None or key not in solved:
-                    pair = _eigs(K, M, n_modes, max_frequency)
-                    if key is not None:
-                        solved[key] = pair
-                lam_c, vec_c = pair if key is None else solved[key]
+                if sp.issparse(K):
+                    lam_c, vec_c = _eigs(K, M, n_modes, max_frequency)
+                else:
+                    lam_c, vec_c = self._dense_modes(dofs, K, M, solved, n_modes, max_frequency)
                 owner.append(np.stack([np.full(len(lam_c), len(structs)), np.arange(len(lam_c))]))
-                structs.append((dofs, M_kept, vec_c))
+                structs.append((dofs, M, vec_c))
                 lams.append(lam_c)
         lam, owner = np.concatenate(lams), np.concatenate(owner, axis=1)
         pick = np.arange(len(lam))
@@ -503,6 +583,54 @@ class FrameBridge:
         freqs = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
         return FrameModes(freqs, shapes, _energy(shapes, Mshapes),
                           _effective_mass(Mshapes, structs))
+
+    def _dense_modes(self, dofs, K, M, solved, n_modes, max_frequency):
+        """The eigenpairs of one dense structure.  A structure equal to one already solved up
+        to a factor on K and one on M (equal spans in series; the axial and torsional, or the
+        two bending, motions of a uniform section) takes its modes, lambda scaled; one that its
+        mirror image leaves unchanged is solved as its symmetric and antisymmetric halves."""
+        c = _CANON[dofs % 6]
+        if np.any(c < 0):  # compare vertical bending in the lateral convention
+            cc = np.outer(c, c)
+            Kc, Mc = K * cc, M * cc
+        else:
+            Kc, Mc = K, M
+        n = len(dofs)
+        scales = (_scale(Kc), _scale(Mc))
+        comparable = scales[0] is not None and scales[1] is not None
+        found = None
+        if comparable:
+            tK, tM = np.trace(Kc), np.trace(Mc)
+            for n0, K0, M0, tK0, tM0, lam0, vec0 in solved:
+                if n0 == n:
+                    a, b = tK / tK0, tM / tM0
+                    if _agree(Kc, a * K0, scales[0]) and _agree(Mc, b * M0, scales[1]):
+                        found = lam0 * (a / b), vec0
+                        break
+        if found is None:
+            halves = _mirror_bases(self.x, dofs, Kc, Mc, scales) if comparable else None
+            if halves is None:
+                lam, vec = _eigs(Kc, Mc, n_modes, None)
+            else:
+                lams, vecs = [], []
+                for Q in halves:  # each half scaled to a unit diagonal of K - sigma M
+                    Kh, Mh = Q.T @ Kc @ Q, Q.T @ Mc @ Q
+                    d = 1.0 / np.sqrt(np.diagonal(Kh) - _SIGMA * np.diagonal(Mh))
+                    dd = np.outer(d, d)
+                    lam_h, v = _eigs(Kh * dd, Mh * dd, n_modes, None)
+                    lams.append(lam_h)
+                    vecs.append(Q @ (d[:, None] * v))
+                lam, vec = np.concatenate(lams), np.concatenate(vecs, axis=1)
+                order = np.argsort(lam, kind="stable")[:n_modes]
+                lam, vec = lam[order], vec[:, order]
+            if comparable:
+                solved.append((n, Kc, Mc, tK, tM, lam, vec))
+            found = lam, vec
+        lam, vec = found
+        if max_frequency is not None:
+            keep = int(np.searchsorted(lam, (2 * np.pi * max_frequency) ** 2, "right"))
+            lam, vec = lam[:keep], vec[:, :keep]
+        return lam, c[:, None] * vec
 
     def mode_line(self, shapes: np.ndarray) -> ModeLine:
         """Shapes (n_dof, n) on nodal DOFs -> piecewise cubic shapes along the deck axis."""
