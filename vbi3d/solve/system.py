@@ -280,6 +280,17 @@ def _half_gauge(model, axle: int) -> float:
     return 0.7175  # half the 1435 mm standard gauge
 
 
+_STEPS_PER_BLOCK = 128  # steps of the irregularity under the wheels evaluated at a time
+
+
+def _rails_stacked(irr, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rail values and slopes at x, the rails z_L, z_R, y_L, y_R on the last axis."""
+    if hasattr(irr, "rails_stacked"):
+        return irr.rails_stacked(x)
+    values, slopes = irr.rails(x)  # an irregularity object given directly: (4, *x.shape)
+    return np.moveaxis(values, 0, -1), np.moveaxis(slopes, 0, -1)
+
+
 def _irregularity_under_wheels(tracks, runs, inputs, path, x, dt):
     """Irregularity (r, dr/dt, d2r/dt2) under every rail input at every step, in the vehicle
     frame: the wheel's rail for vertical inputs (2D: the mean of the two rails), the lateral
@@ -289,23 +300,33 @@ def _irregularity_under_wheels(tracks, runs, inputs, path, x, dt):
     rd = np.zeros((n, w))
     for k, track in enumerate(tracks):
         irr = track.irregularity
-        sel = [i for i, inp in enumerate(inputs) if inp["track"] == k]
-        if irr is None or irr.is_zero or not sel:
+        sel = np.array([i for i, inp in enumerate(inputs) if inp["track"] == k], dtype=int)
+        if irr is None or irr.is_zero or not sel.size:
             continue
-        # evaluated once per path (the inputs of an axle share theirs): values and slopes are
-        # (4, n, paths), the rails z_L, z_R, y_L, y_R
+        # evaluated once per path (the inputs of an axle share theirs), the rails z_L, z_R,
+        # y_L, y_R on the last axis; each input reads one rail (2D: the mean of the two)
         paths, first = np.unique(path[sel], return_index=True)
-        values, slopes = irr.rails(x[:, np.asarray(sel)[first]])
-        for i in sel:
-            inp = inputs[i]
-            col = np.searchsorted(paths, path[i])
-            if inp["vertical"]:
-                rows = (0, 1) if inp["side"] == 0 else ((0,) if inp["side"] > 0 else (1,))
-                weight = 1.0 / len(rows)
-            else:
-                rows, weight = ((2,) if inp["side"] > 0 else (3,)), inp["sign"]
-            r[:, i] = weight * sum(values[j][:, col] for j in rows)
-            rd[:, i] = inp["vx"] * weight * sum(slopes[j][:, col] for j in rows)
+        col = 4 * np.searchsorted(paths, path[sel])
+        vertical = np.array([inputs[i]["vertical"] for i in sel], dtype=bool)
+        side = np.array([inputs[i]["side"] for i in sel], dtype=float)
+        both = vertical & (side == 0)
+        rail = np.where(vertical, np.where(side > 0, 0, 1), np.where(side > 0, 2, 3))
+        rail[both] = 0
+        weight = np.where(vertical, np.where(both, 0.5, 1.0),
+                          [inputs[i]["sign"] for i in sel])
+        vx_weight = np.array([inputs[i]["vx"] for i in sel]) * weight
+        xp = x[:, sel[first]]
+        into = slice(None) if np.array_equal(sel, np.arange(w)) else sel  # all inputs: a view
+        for a in range(0, n, _STEPS_PER_BLOCK):  # a block of steps at a time: in the cache
+            b = min(a + _STEPS_PER_BLOCK, n)
+            values, slopes = _rails_stacked(irr, xp[a:b])
+            values, slopes = values.reshape(b - a, -1), slopes.reshape(b - a, -1)
+            v, s = values[:, col + rail], slopes[:, col + rail]
+            if both.any():
+                v[:, both] += values[:, col[both] + 1]
+                s[:, both] += slopes[:, col[both] + 1]
+            r[a:b, into] = weight * v
+            rd[a:b, into] = vx_weight * s
     phases = {}
     for i, inp in enumerate(inputs):
         run = runs[inp["run"]]

@@ -227,8 +227,18 @@ class HermiteTable:
         if coef.ndim > 2:  # stacked columns
             t = t[..., None]
         c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
-        val = c0 + t * (c1 + t * (c2 + t * c3))
-        dval = (c1 + t * (2.0 * c2 + 3.0 * t * c3)) / self.h
+        # val = c0 + t (c1 + t (c2 + t c3)), dval = (c1 + t (2 c2 + 3 t c3)) / h, in place
+        val = t * c3
+        val += c2
+        val *= t
+        val += c1
+        val *= t
+        val += c0
+        dval = 3.0 * t * c3
+        dval += 2.0 * c2
+        dval *= t
+        dval += c1
+        dval /= self.h
         if inside is not None and not inside.all():
             if self.outside is None:
                 raise ValueError(
@@ -360,8 +370,23 @@ class Irregularity:
         (all wheels at once) or for all steps at once before the time loop, e.g.
         ``x = x0[None, :] + v * t[:, None]``.
         """
-        c, dc = self._components(x)
-        return np.moveaxis(c @ _TO_RAILS.T, -1, 0), np.moveaxis(dc @ _TO_RAILS.T, -1, 0)
+        values, slopes = self.rails_stacked(x)
+        return np.moveaxis(values, -1, 0), np.moveaxis(slopes, -1, 0)
+
+    def rails_stacked(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`rails` with the rails on the last axis: each of shape (*x.shape, 4), C order.
+
+        Evaluated :data:`_RAIL_CHUNK` positions at a time, so that the tables' intermediate
+        arrays stay in the cache however many positions are asked for; the same values."""
+        x = np.asarray(x, dtype=float)
+        flat = x.reshape(-1)
+        values, slopes = np.empty((flat.size, 4)), np.empty((flat.size, 4))
+        for a in range(0, flat.size, _RAIL_CHUNK):
+            b = min(a + _RAIL_CHUNK, flat.size)
+            c, dc = self._components(flat[a:b])
+            _to_rails(c, values[a:b])
+            _to_rails(dc, slopes[a:b])
+        return values.reshape(x.shape + (4,)), slopes.reshape(x.shape + (4,))
 
     def _components(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Tapered components and slopes, shape x.shape + (4,)."""
@@ -532,6 +557,20 @@ _TO_RAILS = np.array([
     [0.0, 1.0, 0.0, 0.5],   # y_left  = a + g/2
     [0.0, 1.0, 0.0, -0.5],  # y_right = a - g/2
 ])
+
+
+_RAIL_CHUNK = 16_384  # positions per block of Irregularity.rails_stacked
+
+
+def _to_rails(c: np.ndarray, out: np.ndarray) -> None:
+    """The rails (..., 4) of the components c (..., 4), written to ``out``: _TO_RAILS as
+    sums (x 1, x 0.5 and x 0 are exact, so these are the matrix product's values)."""
+    half = 0.5 * c[..., 2]
+    np.add(c[..., 0], half, out=out[..., 0])
+    np.subtract(c[..., 0], half, out=out[..., 1])
+    np.multiply(0.5, c[..., 3], out=half)
+    np.add(c[..., 1], half, out=out[..., 2])
+    np.subtract(c[..., 1], half, out=out[..., 3])
 
 
 @dataclass(frozen=True, eq=False)
