@@ -753,7 +753,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                     jac_done[e] = 1
                 tol_e = law_tol * l_scale[e]
                 res0, its = solve_unit(nw, l_obs0, l_Jt[e], l_par[e], l_tread[e],
-                                       l_blk[e, :l_nb[e] + 1], LC[e], l_dc, tol_e, MAX_NEWTON, l_obs, l_phi, l_Jphi, l_A, l_R,
+                                       l_blk[e, :l_nb[e] + 1], LC[e], l_dc, tol_e, np.int64(MAX_NEWTON), l_obs, l_phi, l_Jphi, l_A, l_R,
                                        l_work)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step

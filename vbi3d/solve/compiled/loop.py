@@ -110,6 +110,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     s1 = np.zeros(nW + 1)
     Prow = np.zeros(nW)
     au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
+    on_bridge = np.zeros(nU, np.bool_)
     bm = np.empty(m)
     bc = np.empty(m)
     hist_b = np.empty(m)
@@ -190,7 +191,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
         # q is, so their forces are fixed for the step: computed once here (the same products
         # as in the iteration), left out of it, and their share of the convergence test's
         # scales (max |P|, max |r|) taken here
-        n_au = 0
+        n_au = np.int64(0)  # (not the literal 0: one signature for the callees)
         n_off = nU
         rmax0 = 1e-9
         for e in range(nU):
@@ -199,6 +200,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 if p_n[p] > 0:
                     on = True
                     break
+            on_bridge[e] = on
             if on:
                 au[n_au] = e
                 n_au += 1
@@ -221,7 +223,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                                     u_off[e], r_off[e], hu, Ph)
         settled = False
         dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
-        for _law_pass in range(MAX_LAW_PASSES):  # (one pass without nonlinear contacts)
+        for law_pass in range(MAX_LAW_PASSES):  # (one pass without nonlinear contacts)
             Pmax0 = _rail_forces(u_tab, u_nr, r_off, x_n, x_idx, Hx, Ph, rall, xb, Pc,
                                  au[n_au:], nU - n_au)
             Pmax0 = max(Pmax0, 1.0)
@@ -271,7 +273,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                             acc += Psi[i, j] * G[i, k]
                         A[j, k] = -acc
                     A[j, j] += kb[j]
-                _solve_in_place(A, rhs, m)
+                _solve_in_place(A, rhs, m, np.int64(0))
                 q1[:] = rhs
                 iters = 1
                 converged = True
@@ -370,7 +372,9 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
             for e in range(nU):
                 t = u_tab[e]
                 nw = l_nw[t]
-                if nw == 0:
+                if nw == 0 or (law_pass > 0 and not on_bridge[e]):
+                    # (a unit off the bridge left its first pass at Newton's converged state
+                    # with its rails held, which are its rails: later passes change nothing)
                     continue
                 _observe(l_oc[t], l_ou[t], l_ov[t], N_OBS * nw, u_n[e], u_off[e], r_off[e],
                          u1, ud1, r, rd, obs0)
@@ -379,7 +383,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 for a in range(N_CORR * nw):
                     l_c[a] = LC[lo + a]
                 res0, its = solve_unit(nw, obs0, l_Jo[t], l_par[t], l_tread[t],
-                                       l_blk[t, :l_nb[t] + 1], l_c, l_dc, tol_e, MAX_NEWTON,
+                                       l_blk[t, :l_nb[t] + 1], l_c, l_dc, tol_e, np.int64(MAX_NEWTON),
                                        l_obs, l_phi, l_Jphi, l_A, l_R, l_work)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step, res0
