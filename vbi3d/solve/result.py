@@ -581,26 +581,32 @@ def build_result(system, raw, scenario=None) -> Result:
         for unit in system.units:
             if unit.model.n_dofs and not unit.model.contacts:
                 following[unit.inputs] = True
-    load = -raw.P[:n][:, vert]
+    iv, il = np.flatnonzero(vert), np.flatnonzero(~vert)
+
+    def cols(a, idx):  # the columns idx of the first n steps (np.take: a fast gather)
+        return np.take(a[:n], idx, axis=1)
+
+    load = cols(raw.P, iv)
+    np.negative(load, out=load)
     contact = {
         "vertical": load,
         "static_vertical": -static_all[vert],
         "wheel_names": names_all[vert],
-        "x": system.x[:n][:, vert],
-        "lifted": raw.lifted[:n][:, vert] | ((load < 0.0) & following[vert]),
-        "gap": raw.gap[:n][:, vert],
+        "x": cols(system.x, iv),
+        "lifted": cols(raw.lifted, iv) | ((load < 0.0) & following[vert]),
+        "gap": cols(raw.gap, iv),
         "rail_following": following[vert],
     }
     units.update({"contact/vertical": "N", "contact/static_vertical": "N", "contact/x": "m",
                   "contact/gap": "m"})
     if (~vert).any():
-        contact["lateral"] = raw.P[:n][:, ~vert]
+        contact["lateral"] = cols(raw.P, il)
         contact["lateral_names"] = names_all[~vert]
         # wheel - rail lateral displacement at lateral contact springs (wheelset DOFs)
         springs = np.zeros(system.n_inputs, dtype=bool)
         for unit in system.units:
             springs[unit.inputs[unit.model.contact_inputs]] = True
-        contact["lateral_gap"] = raw.gap[:n][:, ~vert & springs]
+        contact["lateral_gap"] = cols(raw.gap, np.flatnonzero(~vert & springs))
         units["contact/lateral"] = "N"
         units["contact/lateral_gap"] = "m"
     data["contact"] = contact
