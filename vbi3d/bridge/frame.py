@@ -163,19 +163,19 @@ def _eigs(K, M, n_modes, max_frequency):
 
 
 def _scale(A):
-    """sqrt(A_ii A_jj): the size of the terms that make up A_ij (each element matrix is positive
-    semi-definite, so none of its entries exceeds it), the yardstick of A's round-off; None
-    where a diagonal entry is not positive."""
+    """``_MATCH_TOL`` sqrt(A_ii A_jj): sqrt(A_ii A_jj) bounds the terms that make up A_ij (each
+    element matrix is positive semi-definite), the yardstick of A's round-off; None where a
+    diagonal entry is not positive."""
     d = np.diagonal(A)
     if not np.all(d > 0):
         return None
-    r = np.sqrt(d)
+    r = np.sqrt(_MATCH_TOL * d)
     return np.outer(r, r)
 
 
 def _agree(A, B, scale) -> bool:
-    """A and B equal to round-off: every entry within ``_MATCH_TOL`` of its ``scale``."""
-    return bool(np.all(np.abs(A - B) <= _MATCH_TOL * scale))
+    """A and B equal to round-off: every entry within ``_MATCH_TOL`` of its ``_scale``."""
+    return bool(np.all(np.abs(A - B) <= scale))
 
 
 def _mirror_bases(x, dofs, K, M, scales):
@@ -203,7 +203,7 @@ def _mirror_bases(x, dofs, K, M, scales):
     sign = _MIRROR[dofs % 6]
     ss = np.outer(sign, sign)
     for A, scale in zip((K, M), scales, strict=True):
-        if not _agree(A[np.ix_(p, p)] * ss, A, scale):
+        if not _agree(A.take(p, 0).take(p, 1) * ss, A, scale):
             return None
     k = np.arange(n)
     first = k < p
@@ -249,19 +249,14 @@ def _energy(shapes, Mshapes) -> dict:
     return {g: sum(e[j::6].sum(axis=0) for j in idx) for g, idx in groups.items()}
 
 
-def _effective_mass(Mshapes, structs) -> dict:
+def _effective_mass(Mshapes, total) -> dict:
     """Effective modal mass fractions for rigid motion r along z, y and about x on the free
-    DOFs: (phi^T M r)^2 / (r^T M r), with phi^T M r the sum of M phi over r's DOFs."""
+    DOFs: (phi^T M r)^2 / (r^T M r), with phi^T M r the sum of M phi over r's DOFs and
+    ``total`` (6,) the r^T M r of each DOF kind."""
     out = {}
     for name, j in (("z", 2), ("y", 1), ("rx", 3)):
-        total = 0.0
-        for dofs, Mc, _ in structs:
-            on = np.flatnonzero(dofs % 6 == j)
-            if len(on):
-                total += float(Mc[on][:, on].sum()) if sp.issparse(Mc) else float(
-                    Mc[np.ix_(on, on)].sum())
         gamma = Mshapes[j::6].sum(axis=0)
-        out[name] = gamma**2 / total if total > 0 else np.zeros_like(gamma)
+        out[name] = gamma**2 / total[j] if total[j] > 0 else np.zeros_like(gamma)
     return out
 
 
@@ -291,7 +286,12 @@ class FrameModes:
 
     @property
     def types(self) -> tuple[str, ...]:
-        return tuple(classify(self.energy, i) for i in range(len(self.frequencies)))
+        """:func:`classify` of every mode."""
+        names = list(self.energy)
+        e = np.array([self.energy[k] for k in names]).reshape(len(names), -1)
+        top = np.argmax(e, axis=0)  # the first of equal shares, as max() takes it
+        share = e[top, np.arange(e.shape[1])]
+        return tuple(names[k] if v >= 0.8 else "coupled" for k, v in zip(top, share, strict=True))
 
 
 def classify(energy: dict, i: int, threshold: float = 0.8) -> str:
@@ -443,32 +443,33 @@ class FrameBridge:
             self._cache["KM"] = (K, M)
         return self._cache["KM"]
 
-    def _conditions(self) -> dict[int, object]:
-        if "conditions" not in self._cache:
-            out: dict[int, object] = {}
+    def _support_dofs(self):
+        """Fixed DOFs (n_dof,) bool and support springs (n_dof,) [N/m, N m/rad]; a support acts
+        on every node at its x, and where two act on one DOF the later one holds."""
+        if "supports" not in self._cache:
+            fixed = np.zeros(self.n_dof, dtype=bool)
+            springs = np.zeros(self.n_dof)
             for s in self.supports:
-                conditions = s.conditions()
-                for node in np.flatnonzero(np.isclose(self.x, s.x, atol=1e-9)):
-                    for j, name in enumerate(DOF_NAMES):
-                        cond = conditions[name]
-                        if cond == FIXED or isinstance(cond, Spring):
-                            out[6 * node + j] = cond
-            self._cache["conditions"] = out
-        return self._cache["conditions"]
+                nodes = np.flatnonzero(np.isclose(self.x, s.x, atol=1e-9))
+                for j, name in enumerate(DOF_NAMES):
+                    cond = getattr(s, name)
+                    if cond == FIXED:
+                        fixed[6 * nodes + j] = True
+                        springs[6 * nodes + j] = 0.0
+                    elif isinstance(cond, Spring):
+                        fixed[6 * nodes + j] = False
+                        springs[6 * nodes + j] = cond.k
+            self._cache["supports"] = fixed, springs
+        return self._cache["supports"]
 
     def _springs(self) -> np.ndarray:
         """Support spring stiffness on each nodal DOF (n_dof,) [N/m, N m/rad]."""
-        springs = np.zeros(self.n_dof)
-        for dof, cond in self._conditions().items():
-            if isinstance(cond, Spring):
-                springs[dof] += cond.k
-        return springs
+        return self._support_dofs()[1].copy()
 
     @property
     def free_dofs(self) -> np.ndarray:
         if "free" not in self._cache:
-            fixed = [d for d, c in self._conditions().items() if c == FIXED]
-            self._cache["free"] = np.setdiff1d(np.arange(self.n_dof), fixed)
+            self._cache["free"] = np.flatnonzero(~self._support_dofs()[0])
         return self._cache["free"]
 
     def reduced(self):
@@ -581,8 +582,12 @@ class FrameBridge:
         shapes *= scale
         Mshapes *= scale
         freqs = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+        rows, cols, _, mv = self._entries()
+        fixed = self._support_dofs()[0]
+        on = ~fixed[rows] & ~fixed[cols] & (rows % 6 == cols % 6)
+        total = np.bincount(rows[on] % 6, weights=mv[on], minlength=6)  # r^T M r per DOF kind
         return FrameModes(freqs, shapes, _energy(shapes, Mshapes),
-                          _effective_mass(Mshapes, structs))
+                          _effective_mass(Mshapes, total))
 
     def _dense_modes(self, dofs, K, M, solved, n_modes, max_frequency):
         """The eigenpairs of one dense structure.  A structure equal to one already solved up
