@@ -192,7 +192,8 @@ class HermiteTable:
 
     @cached_property
     def _coef(self) -> np.ndarray:
-        """Cubic coefficients per interval in t = (x - x_j)/h (last axis), built on first use."""
+        """Cubic coefficients per interval in t = (x - x_j)/h, built on first use: c_k (first
+        axis) of every interval, so that each is gathered from one contiguous array."""
         y, d = self.values, self.slopes
         if self.period:  # node M is node 0 again
             y1, d1 = np.roll(y, -1, axis=0), np.roll(d, -1, axis=0)
@@ -200,9 +201,7 @@ class HermiteTable:
         else:
             y0, y1, d0, d1 = y[:-1], y[1:], d[:-1], d[1:]
         m0, m1 = self.h * d0, self.h * d1
-        # cubic per interval in t = (x - x_j)/h, coefficients on the last axis
-        coef = np.stack([y0, m0, 3 * (y1 - y0) - 2 * m0 - m1, 2 * (y0 - y1) + m0 + m1], axis=-1)
-        return np.ascontiguousarray(coef)
+        return np.stack([y0, m0, 3 * (y1 - y0) - 2 * m0 - m1, 2 * (y0 - y1) + m0 + m1])
 
     @property
     def max_wavenumber(self) -> float:
@@ -211,7 +210,7 @@ class HermiteTable:
     def __call__(self, x):
         x = np.asarray(x, dtype=float)
         coef = self._coef
-        n = coef.shape[0]  # number of intervals
+        n = coef.shape[1]  # number of intervals
         s = (x - self.x0) / self.h
         j = np.floor(s)
         t = s - j
@@ -223,10 +222,9 @@ class HermiteTable:
             inside = (j >= 0) & (j < n) | (s == n)
             j = np.clip(j, 0, n - 1)
             t = s - j  # t = 1 at the last node
-        c = coef[j]
         if coef.ndim > 2:  # stacked columns
             t = t[..., None]
-        c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+        c0, c1, c2, c3 = (np.take(coef[k], j, axis=0) for k in range(4))
         # val = c0 + t (c1 + t (c2 + t c3)), dval = (c1 + t (2 c2 + 3 t c3)) / h, in place
         val = t * c3
         val += c2
