@@ -30,8 +30,9 @@ _t = time_label
 _fs = sample_rate
 
 
-def _wheels(result):
-    """Q (n, w), Q0 (w,), names and Y (n, w) in the same order (None in 2D)."""
+def _wheels(result, lateral: bool = True):
+    """Q (n, w), Q0 (w,), names and Y (n, w) in the same order (None in 2D, or without
+    ``lateral``)."""
     if result.attrs.get("interaction") == "moving-load":
         raise NotEvaluated("a moving-load run: the wheel forces are the static axle loads")
     c = result.data.get("contact", {}) or {}
@@ -41,15 +42,16 @@ def _wheels(result):
     q0 = np.asarray(c.get("static_vertical", np.full(q.shape[1], np.nan)), float)
     names = [str(n) for n in c.get("wheel_names", [f"wheel{i + 1}" for i in range(q.shape[1])])]
     y = None
-    if "lateral" in c and np.size(c["lateral"]) and "lateral_names" in c:
+    if lateral and "lateral" in c and np.size(c["lateral"]) and "lateral_names" in c:
         lat = np.asarray(c["lateral"], float)
         index = {str(n): i for i, n in enumerate(c["lateral_names"])}
         cols = [index.get(n[:-2] + ".y") if n.endswith(".z") else None for n in names]
-        if any(i is not None for i in cols):
+        has = [j for j, i in enumerate(cols) if i is not None]
+        if len(has) == len(cols):  # every wheel's lateral force: one gather
+            y = np.take(lat, cols, axis=1)
+        elif has:
             y = np.full_like(q, np.nan)
-            for j, i in enumerate(cols):
-                if i is not None:
-                    y[:, j] = lat[:, i]
+            y[:, has] = np.take(lat, [cols[j] for j in has], axis=1)
     return q, q0, names, y
 
 
@@ -111,7 +113,7 @@ def derailment_quotient(result, *, flange_angle_deg: float = 70.0, friction: flo
 
 def wheel_unloading(result, *, limit: float = 0.6, window_m: float | None = None) -> CheckRow:
     """Max wheel unloading dQ/Q0 = (Q0 - Q)/Q0 per wheel against 0.6."""
-    q, q0, names, _ = _wheels(result)
+    q, q0, names, _ = _wheels(result, lateral=False)
     ok = np.isfinite(q0) & (q0 > 0)
     if not ok.any():
         raise NotEvaluated("no static wheel loads (contact/static_vertical)")
@@ -142,17 +144,27 @@ def lateral_axle_force(result, *, alpha: float = 1.0, window_m: float | None = 2
         raise NotEvaluated("no wheel pairs (…left.z / …right.z) among the wheel names")
     n, how = _window_steps(result, window_m)
     best = None
-    for axle, cols in axles.items():
-        if np.isnan(y[:, cols]).any():
-            continue
-        sy = np.abs(sliding_mean(np.sum(y[:, cols], axis=1), n))
-        lim = alpha * (10e3 + float(np.sum(q0[cols])) / 3.0)
-        k = int(np.argmax(sy))
-        cand = (float(sy[k]) / lim, float(sy[k]), lim, axle, k)
-        best = cand if best is None or cand[0] > best[0] else best
+    first = {axle: i for i, axle in enumerate(axles)}
+    for size in sorted({len(c) for c in axles.values()}):  # the axles of each wheel count
+        group = [(axle, cols) for axle, cols in axles.items() if len(cols) == size]
+        idx = np.array([cols for _, cols in group])  # (axles, wheels)
+        ys = np.take(y, idx.ravel(), axis=1).reshape(y.shape[0], *idx.shape)
+        ok = ~np.isnan(ys).any(axis=(0, 2))
+        # the sliding means of all axles at once: column by column the same sums
+        sy = np.abs(sliding_mean(np.sum(ys, axis=2), n))
+        ks = np.argmax(sy, axis=0)
+        for a, (axle, cols) in enumerate(group):
+            if not ok[a]:
+                continue
+            lim = alpha * (10e3 + float(np.sum(q0[cols])) / 3.0)
+            k = int(ks[a])
+            cand = (float(sy[k, a]) / lim, float(sy[k, a]), lim, axle, k, first[axle])
+            if (best is None or cand[0] > best[0]
+                    or (cand[0] == best[0] and cand[5] < best[5])):  # the first axle wins
+                best = cand
     if best is None:
         raise NotEvaluated("no axle with lateral forces on both wheels")
-    _, val, lim, axle, k = best
+    _, val, lim, axle, k, _ = best
     return make_row("lateral axle force (sum Y)_2m", val, lim, "N",
                     where=f"{axle}, {_t(result, k)}",
                     source=f"Prud'homme alpha (10 kN + P0/3), alpha = {alpha:g} (EN 14363, "
@@ -164,7 +176,7 @@ def wheel_lift(result, *, limit: float = 0.0) -> CheckRow:
 
     Default 0: any lift fails (EN 14363's twisted-track test allows 5 mm: ``limit=5e-3``).
     """
-    q, _, names, _ = _wheels(result)
+    q, _, names, _ = _wheels(result, lateral=False)
     c = result.data["contact"]
     if "lifted" not in c or not np.size(c["lifted"]):
         raise NotEvaluated("the results file has no contact/lifted")
@@ -192,7 +204,7 @@ def minimum_wheel_load(result) -> CheckRow:
     A rail-following wheel (no contact spring) is held to the rail by the model, so its load
     can go into tension; a real wheel would lift there and the run beyond is not physical.
     """
-    q, q0, names, _ = _wheels(result)
+    q, q0, names, _ = _wheels(result, lateral=False)
     k, j = np.unravel_index(int(np.argmin(q)), q.shape)
     ratio = q[k, j] / q0[j] if q0[j] > 0 else math.nan
     note = f"Q/Q0 = {ratio:.3g}"
