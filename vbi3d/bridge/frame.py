@@ -35,14 +35,12 @@ _DENSE_LIMIT = 300
 _SIGMA = -1.0  # the shift [rad^2/s^2]: just below zero, safe even when a mechanism leaves K singular
 _DSYGVD = scipy.linalg.lapack.dsygvd
 _DSYGVX = scipy.linalg.lapack.dsygvx
-# Two structures, or a structure and its mirror image, are taken as equal where their matrices
-# agree to this fraction of sqrt(A_ii A_jj) in every entry A_ij: the round-off of the nodes'
-# positions (1e-16 of x over an element's length, to the third power in the stiffness) and of
-# the assembly, far below what changes a frequency by 1e-10.
+# Two structures are taken as equal where their matrices agree to this fraction of
+# sqrt(A_ii A_jj) in every entry A_ij: the round-off of the nodes' positions (1e-16 of x over
+# an element's length, to the third power in the stiffness) and of the assembly, far below
+# what changes a frequency by 1e-10.
 _MATCH_TOL = 1e-12
-# The sign of each nodal DOF (ux, uy, uz, rx, ry, rz) under the mirror x -> -x ...
-_MIRROR = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
-# ... and the sign that maps vertical bending (uz, ry: dw/dx = -ry) onto the lateral bending
+# The sign that maps vertical bending (uz, ry: dw/dx = -ry) onto the lateral bending
 # convention (uy, rz: dv/dx = +rz), so that the two bendings of one section compare as equal.
 _CANON = np.array([1.0, 1.0, 1.0, 1.0, -1.0, 1.0])
 
@@ -176,49 +174,6 @@ def _scale(A):
 def _agree(A, B, scale) -> bool:
     """A and B equal to round-off: every entry within ``_MATCH_TOL`` of its ``_scale``."""
     return bool(np.all(np.abs(A - B) <= scale))
-
-
-def _mirror_bases(x, dofs, K, M, scales):
-    """The bases (Q_sym, Q_anti) of the symmetric and antisymmetric motions of a structure that
-    its mirror image about its middle leaves unchanged, or None.
-
-    The mirror x -> x_a + x_b - x maps a node's DOF to the same DOF of its image node, with the
-    sign ``_MIRROR`` (ux and the bending rotations change sign).  Where P^T K P = K and
-    P^T M P = M for that signed permutation P (to round-off: ``_agree``), the modes are
-    symmetric (P v = v) or antisymmetric (P v = -v), and the congruences Q^T K Q, Q^T M Q give
-    the two eigen-problems, each of half the DOFs."""
-    n = len(dofs)
-    nodes = dofs // 6
-    xs = x[nodes]
-    order = np.argsort(xs, kind="stable")
-    xo = xs[order]
-    if not np.all(np.abs(xo + xo[::-1] - (xo[0] + xo[-1])) <= 1e-9 * (1.0 + abs(xo[-1]))):
-        return None
-    image_node = np.empty_like(nodes)
-    image_node[order] = nodes[order[::-1]]
-    image = 6 * image_node + dofs % 6
-    p = np.searchsorted(dofs, image)
-    if np.any(p >= n) or np.any(dofs[np.minimum(p, n - 1)] != image):
-        return None
-    sign = _MIRROR[dofs % 6]
-    ss = np.outer(sign, sign)
-    for A, scale in zip((K, M), scales, strict=True):
-        if not _agree(A.take(p, 0).take(p, 1) * ss, A, scale):
-            return None
-    k = np.arange(n)
-    first = k < p
-    on_self = k == p
-    bases = []
-    for cols, s in ((np.flatnonzero(first | (on_self & (sign > 0))), 1.0),
-                    (np.flatnonzero(first | (on_self & (sign < 0))), -1.0)):
-        Q = np.zeros((n, len(cols)))
-        j = np.arange(len(cols))
-        pair = p[cols] != cols
-        Q[cols, j] = np.where(pair, np.sqrt(0.5), 1.0)  # orthonormal columns
-        Q[p[cols[pair]], j[pair]] = s * np.sqrt(0.5) * sign[cols[pair]]
-        if len(cols):
-            bases.append(Q)
-    return bases
 
 
 _BLAS = []
@@ -591,9 +546,8 @@ class FrameBridge:
 
     def _dense_modes(self, dofs, K, M, solved, n_modes, max_frequency):
         """The eigenpairs of one dense structure.  A structure equal to one already solved up
-        to a factor on K and one on M (equal spans in series; the axial and torsional, or the
-        two bending, motions of a uniform section) takes its modes, lambda scaled; one that its
-        mirror image leaves unchanged is solved as its symmetric and antisymmetric halves."""
+        to a factor a on K and b on M (equal spans in series; the axial and torsional, or the
+        two bending, motions of a uniform section) takes its modes, lambda times a / b."""
         c = _CANON[dofs % 6]
         if np.any(c < 0):  # compare vertical bending in the lateral convention
             cc = np.outer(c, c)
@@ -610,32 +564,17 @@ class FrameBridge:
                 if n0 == n:
                     a, b = tK / tK0, tM / tM0
                     if _agree(Kc, a * K0, scales[0]) and _agree(Mc, b * M0, scales[1]):
-                        found = lam0 * (a / b), vec0
+                        found = lam0 * (a / b), c[:, None] * vec0
                         break
         if found is None:
-            halves = _mirror_bases(self.x, dofs, Kc, Mc, scales) if comparable else None
-            if halves is None:
-                lam, vec = _eigs(Kc, Mc, n_modes, None)
-            else:
-                lams, vecs = [], []
-                for Q in halves:  # each half scaled to a unit diagonal of K - sigma M
-                    Kh, Mh = Q.T @ Kc @ Q, Q.T @ Mc @ Q
-                    d = 1.0 / np.sqrt(np.diagonal(Kh) - _SIGMA * np.diagonal(Mh))
-                    dd = np.outer(d, d)
-                    lam_h, v = _eigs(Kh * dd, Mh * dd, n_modes, None)
-                    lams.append(lam_h)
-                    vecs.append(Q @ (d[:, None] * v))
-                lam, vec = np.concatenate(lams), np.concatenate(vecs, axis=1)
-                order = np.argsort(lam, kind="stable")[:n_modes]
-                lam, vec = lam[order], vec[:, order]
+            found = _eigs(K, M, n_modes, None)
             if comparable:
-                solved.append((n, Kc, Mc, tK, tM, lam, vec))
-            found = lam, vec
+                solved.append((n, Kc, Mc, tK, tM, found[0], c[:, None] * found[1]))
         lam, vec = found
         if max_frequency is not None:
             keep = int(np.searchsorted(lam, (2 * np.pi * max_frequency) ** 2, "right"))
             lam, vec = lam[:keep], vec[:, :keep]
-        return lam, c[:, None] * vec
+        return lam, vec
 
     def mode_line(self, shapes: np.ndarray) -> ModeLine:
         """Shapes (n_dof, n) on nodal DOFs -> piecewise cubic shapes along the deck axis."""
