@@ -157,6 +157,22 @@ def test_band_lu_solves_like_the_dense_solve(n, kl, ku):
     assert not band_lu(S, n, kl, ku, np.zeros(n, dtype=np.int64))
 
 
+def test_a_units_columns_solve_like_the_dense_solve():
+    """The small multi-column solve of a unit's Jacobian with its rails free (Gaussian
+    elimination with partial pivoting) against numpy's: a weak diagonal, so rows are
+    exchanged, to 1e-10 of the solution."""
+    from vbi3d.solve.track_kernel import _solve_columns
+
+    rng = np.random.default_rng(7)
+    A = rng.standard_normal((24, 24))
+    A[np.arange(24), np.arange(24)] *= 1e-3
+    B = rng.standard_normal((24, 9))
+    X = B.copy()
+    _solve_columns(A.copy(), X)
+    ref = np.linalg.solve(A, B)
+    np.testing.assert_allclose(X, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+
+
 def test_the_banded_force_solve_is_the_dense_one(monkeypatch):
     """Eight cars (128 rail inputs) running onto three 16 m spans: on the deck the wheels of a
     span couple through its modes and, faintly, beyond, so I - G D is banded along the train

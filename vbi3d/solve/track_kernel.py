@@ -384,6 +384,45 @@ def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, d_lo, d_hi, f, r0, 
 
 
 @_njit
+def _solve_columns(A, B):
+    """B <- A^-1 B by Gaussian elimination with partial pivoting, A overwritten: a unit's
+    system over its rail inputs (a few tens), where numba's np.linalg.solve would add about
+    5 s to the loop's compile time for its checks and messages."""
+    n, m = A.shape[0], B.shape[1]
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        if p != k:
+            for j in range(k, n):
+                t = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = t
+            for j in range(m):
+                t = B[k, j]
+                B[k, j] = B[p, j]
+                B[p, j] = t
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            f = A[i, k] * inv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+                for j in range(m):
+                    B[i, j] -= f * B[k, j]
+    for k in range(n - 1, -1, -1):
+        inv = 1.0 / A[k, k]
+        for j in range(m):
+            s = B[k, j]
+            for i in range(k + 1, n):
+                s -= A[k, i] * B[i, j]
+            B[k, j] = s * inv
+
+
+@_njit
 def _law_jacobian(e, w, nr, no, nc, u_in, D, Gc, l_E, l_Jo, l_K, l_Jt):
     """l_Jt[e] = Jo + K D_II (I - G_II D_II)^-1 E: the observations' response to the unit's
     corrections with its rails free (track_law.track_jacobian)."""
@@ -401,11 +440,11 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, Gc, l_E, l_Jo, l_K, l_Jt):
                 for k in range(nr):
                     s -= Gc[ia, d * w + u_in[e, k]] * Dl[d * nr + k, b]
             Ml[a, b] = s
-    El = np.empty((nr, nc))
+    X = np.empty((nr, nc))
     for a in range(nr):
         for b in range(nc):
-            El[a, b] = l_E[e, a, b]
-    X = np.linalg.solve(Ml, El)
+            X[a, b] = l_E[e, a, b]
+    _solve_columns(Ml, X)
     Y = np.empty((3 * nr, nc))  # D_II X: the rail motion per correction, then K of it
     for q in range(3 * nr):
         for b in range(nc):
