@@ -67,37 +67,66 @@ def _modal(result, key: str) -> np.ndarray:
     return np.asarray(result.data["bridge"]["modal"][key], float)
 
 
-def _peak(coords_t: np.ndarray, blocks: list, shapes, chunk: int = 1024) -> tuple:
+def _peak(coords: np.ndarray, blocks: list, shapes, chunk: int = 1024) -> tuple:
     """max |coords @ S| over steps and points: (value, step k, point i), the first (k, i) in
     row-major order among equal values, as np.argmax over the whole product gives.
 
-    ``coords_t`` (modes, steps): the modal coordinates transposed (C order, so that the rows
-    of a few modes are read alone).  ``blocks`` (:meth:`DeckTrack.blocks`): runs of the points
-    with the modes that may be non-zero there; ``shapes(slice, modes)`` gives S for those rows
-    and columns.  Every other mode's shape is exactly 0 at the run's points, so the product
-    there needs only the run's modes (the same sum of the same non-zero terms).  Taken
-    ``chunk`` steps at a time, each product stays in the cache."""
+    ``coords`` (steps, modes): the modal coordinates.  ``blocks`` (:meth:`DeckTrack.blocks`):
+    runs of the points with the modes that may be non-zero there; ``shapes(slice, modes)``
+    gives S for those rows and columns.  Every other mode's shape is exactly 0 at the run's
+    points, so the product there needs only the run's modes (the same sum of the same
+    non-zero terms).  Only the steps that may hold the peak are multiplied out
+    (:func:`_steps_to_search`), ``chunk`` at a time, so that each product stays in the
+    cache."""
     best = None
-    n = coords_t.shape[1]
+    n = coords.shape[0]
     for sl, modes in blocks:
         n_pts = sl.stop - sl.start
         if not modes.size or not n_pts:
             cand = [(0.0, 0, 0)] if n and n_pts else []
         else:
-            c = coords_t[modes]
+            c = np.take(coords, modes, axis=1)  # (steps, the run's modes), contiguous
             sh = shapes(sl, modes)
+            steps = _steps_to_search(c, sh, -np.inf if best is None else best[0])
             cand = []
-            for k0 in range(0, n, chunk):
-                v = c[:, k0:k0 + chunk].T @ sh
+            for k0 in range(0, n if steps is None else steps.size, chunk):
+                if steps is None:
+                    k_of = np.arange(k0, min(k0 + chunk, n))
+                    v = c[k0:k0 + chunk] @ sh
+                else:
+                    k_of = steps[k0:k0 + chunk]
+                    v = np.take(c, k_of, axis=0) @ sh
                 np.abs(v, out=v)
                 k, i = divmod(int(np.argmax(v)), n_pts)
-                cand.append((float(v[k, i]), k0 + k, i))
+                cand.append((float(v[k, i]), int(k_of[k]), i))
         for val, k, i in cand:
             if best is None or val > best[0] or (val == best[0] and k < best[1]):
                 best = (val, k, i + sl.start)
     if best is None:
         raise ValueError("no steps or no points: nothing to take the largest of")
     return best
+
+
+def _steps_to_search(c: np.ndarray, sh: np.ndarray, floor: float, probe: int = 32):
+    """The steps (sorted) at which max_i |(c @ sh)[k, i]| may reach the larger of ``floor``
+    and the peak over the ``probe`` steps of largest bound; None: every step.
+
+    b_k = min(sum_j |c_kj| max_i |sh_ji|, |c_k|_2 max_i |sh_i|_2) bounds |c @ sh| at step k
+    from above; a step whose bound (widened by 1e-9, far beyond the sums' rounding) is below
+    a value that the product reaches elsewhere cannot hold the peak, nor equal it, so leaving
+    it out changes neither the peak nor where it is.  A bound that is not a number keeps its
+    step."""
+    n = c.shape[0]
+    if n <= 4 * probe:
+        return None
+    a = np.abs(sh)
+    bound = np.minimum(np.abs(c) @ a.max(axis=1),
+                       np.sqrt(np.einsum("kj,kj->k", c, c))
+                       * float(np.sqrt(np.einsum("ji,ji->i", sh, sh).max())))
+    top = np.argpartition(bound, -probe)[-probe:]
+    low = max(floor, float(np.abs(np.take(c, top, axis=0) @ sh).max()))
+    steps = np.flatnonzero(~(bound * (1.0 + 1e-9) < low))
+    return None if steps.size > n // 2 else steps
 
 
 def _member_points(m, step: float) -> np.ndarray:
@@ -129,7 +158,6 @@ def deck_acceleration(result, deck: Deck, *, track_type: str = "ballasted",
     if method not in ("modes", "lowpass"):
         raise ValueError(f"method must be 'modes' or 'lowpass', got {method!r}")
     qa = _modal(result, "qa")
-    qa_t = np.ascontiguousarray(qa.T)
     f = deck.frequencies
     fs = _fs(result)
     best, per_member, notes = None, [], []
@@ -158,11 +186,10 @@ def deck_acceleration(result, deck: Deck, *, track_type: str = "ballasted",
             # alone, so filtering only these is the same)
             modes = tr.modes_on(float(x[0]), float(x[-1]), "z")
             modes = modes[keep[modes]]
-            a_t, rows = qa_t, modes
+            a, rows = qa, modes
             if filtered and modes.size:
-                a_t = np.ascontiguousarray(lowpass(qa[:, modes], fs, fmax, order=order).T)
-                rows = np.arange(modes.size)
-            val, k, i = _peak(a_t, [(slice(0, x.size), rows)],
+                a, rows = lowpass(qa[:, modes], fs, fmax, order=order), np.arange(modes.size)
+            val, k, i = _peak(a, [(slice(0, x.size), rows)],
                               lambda sl, _, tr=tr, x=x, modes=modes:
                               tr.shapes(x[sl], "z", modes=modes))
             cand = (val, tr.name, float(x[i]), k)
@@ -234,12 +261,12 @@ def deck_twist(result, deck: Deck, *, speed_kmh: float | None = None, gauge: flo
     [m] (1.435 m standard gauge), over the whole deck, joints and deck ends included.
     """
     _torsion_in(result, deck, run=True)
-    q_t = np.ascontiguousarray(_modal(result, "q").T)
+    q = _modal(result, "q")
     ends = [e for m in deck.members for e in (m.x0, m.x1, m.x0 - base, m.x1 - base)]
     best = None
     for tr in deck.tracks.values():
         x = _twist_windows(tr, base, step)
-        val, k, i = _peak(q_t, tr.blocks(x, "rx", ends, base),
+        val, k, i = _peak(q, tr.blocks(x, "rx", ends, base),
                           lambda sl, modes, tr=tr, x=x: _twist_shapes(tr, x[sl], base, gauge,
                                                                       modes))
         if best is None or val > best[0]:
@@ -693,14 +720,14 @@ def _run_lateral(result, deck: Deck) -> str:
     q = result.data.get("bridge", {}).get("modal", {}).get("q")
     if q is None or not np.size(q):
         return "the run's lateral deflection is not in the file"
-    q_t = np.ascontiguousarray(np.asarray(q, float).T)
+    q = np.asarray(q, float)
     best = None
     for m in deck.members:
         x = _member_points(m, 0.5)
         for tr in deck.tracks.values():
             d = 0.0
-            if q_t.shape[1]:
-                d = _peak(q_t, tr.blocks(x, "y"),
+            if q.shape[0]:
+                d = _peak(q, tr.blocks(x, "y"),
                           lambda sl, modes, tr=tr, x=x: tr.shapes(x[sl], "y", modes=modes))[0]
             best = (d, m, tr.name) if best is None or d > best[0] else best
     d, m, tr = best
