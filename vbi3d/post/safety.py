@@ -61,11 +61,17 @@ def sliding_mean(x: np.ndarray, n: int) -> np.ndarray:
     x = np.asarray(x, float)
     if n <= 1 or x.shape[0] < n:
         return x
-    c = np.cumsum(np.concatenate([np.zeros((1,) + x.shape[1:]), x]), axis=0)
-    m = (c[n:] - c[:-n]) / n
-    lead = (n - 1) // 2
-    return np.concatenate([np.repeat(m[:1], lead, axis=0), m,
-                           np.repeat(m[-1:], x.shape[0] - m.shape[0] - lead, axis=0)])
+    c = np.empty((x.shape[0] + 1,) + x.shape[1:])
+    c[0] = 0.0
+    np.cumsum(x, axis=0, out=c[1:])
+    lead, k = (n - 1) // 2, x.shape[0] - n + 1  # k complete windows
+    out = np.empty_like(c[1:])
+    m = out[lead:lead + k]
+    np.subtract(c[n:], c[:-n], out=m)
+    m /= n
+    out[:lead] = m[0]
+    out[lead + k:] = m[-1]
+    return out
 
 
 def _window_steps(result, window_m: float | None) -> tuple[int, str]:
@@ -98,7 +104,7 @@ def derailment_quotient(result, *, flange_angle_deg: float = 70.0, friction: flo
     n, how = _window_steps(result, window_m)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(q > 0, np.abs(y) / q, 0.0)
-    ratio = sliding_mean(np.nan_to_num(ratio), n)
+    ratio = sliding_mean(ratio if np.isfinite(ratio).all() else np.nan_to_num(ratio), n)
     k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
     if limit is None:
         limit = nadal_limit(flange_angle_deg, friction)
@@ -118,7 +124,10 @@ def wheel_unloading(result, *, limit: float = 0.6, window_m: float | None = None
     if not ok.any():
         raise NotEvaluated("no static wheel loads (contact/static_vertical)")
     n, how = _window_steps(result, window_m)
-    du = sliding_mean((q0[ok] - q[:, ok]) / q0[ok], n)
+    if ok.all():
+        du = sliding_mean((q0 - q) / q0, n)
+    else:
+        du = sliding_mean((q0[ok] - q[:, ok]) / q0[ok], n)
     k, j = np.unravel_index(int(np.argmax(du)), du.shape)
     return make_row("wheel unloading dQ/Q0", du[k, j], limit, "1",
                     where=f"{np.array(names)[ok][j]}, {_t(result, k)}",
@@ -145,16 +154,19 @@ def lateral_axle_force(result, *, alpha: float = 1.0, window_m: float | None = 2
     n, how = _window_steps(result, window_m)
     best = None
     first = {axle: i for i, axle in enumerate(axles)}
+    gaps = np.isnan(y).any(axis=0)  # wheels without a lateral force at some step
     for size in sorted({len(c) for c in axles.values()}):  # the axles of each wheel count
         group = [(axle, cols) for axle, cols in axles.items() if len(cols) == size]
         idx = np.array([cols for _, cols in group])  # (axles, wheels)
-        ys = np.take(y, idx.ravel(), axis=1).reshape(y.shape[0], *idx.shape)
-        ok = ~np.isnan(ys).any(axis=(0, 2))
+        # sum Y of every axle, the wheels added in order (np.sum of so few adds them so)
+        total = np.take(y, idx[:, 0], axis=1)
+        for j in range(1, size):
+            total += np.take(y, idx[:, j], axis=1)
         # the sliding means of all axles at once: column by column the same sums
-        sy = np.abs(sliding_mean(np.sum(ys, axis=2), n))
+        sy = np.abs(sliding_mean(total, n))
         ks = np.argmax(sy, axis=0)
         for a, (axle, cols) in enumerate(group):
-            if not ok[a]:
+            if gaps[cols].any():
                 continue
             lim = alpha * (10e3 + float(np.sum(q0[cols])) / 3.0)
             k = int(ks[a])
