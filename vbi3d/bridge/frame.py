@@ -40,6 +40,11 @@ _DSYGVX = scipy.linalg.lapack.dsygvx
 # an element's length, to the third power in the stiffness) and of the assembly, far below
 # what changes a frequency by 1e-10.
 _MATCH_TOL = 1e-12
+# Up to this many DOFs a structure proportional to one solved (a K, b M) takes its modes: the
+# lowest frequency of a fine mesh is as sensitive to the last bit of each entry as the solver
+# is (1e-10 at 60 elements per span, 1e-9 at 100: a K and the assembled K differ by that much),
+# within 2e-11 up to 50 elements; above, only equal structures (a = b = 1) share theirs.
+_PROPORTIONAL_LIMIT = 100
 # The sign that maps vertical bending (uz, ry: dw/dx = -ry) onto the lateral bending
 # convention (uy, rz: dv/dx = +rz), so that the two bendings of one section compare as equal.
 _CANON = np.array([1.0, 1.0, 1.0, 1.0, -1.0, 1.0])
@@ -160,20 +165,60 @@ def _eigs(K, M, n_modes, max_frequency):
     return lam, vec
 
 
-def _scale(A):
-    """``_MATCH_TOL`` sqrt(A_ii A_jj): sqrt(A_ii A_jj) bounds the terms that make up A_ij (each
-    element matrix is positive semi-definite), the yardstick of A's round-off; None where a
-    diagonal entry is not positive."""
+def _signed_values(A, c):
+    """S A S, S = diag(c), and its round-off yardstick ``_MATCH_TOL`` sqrt(A_ii A_jj) (None
+    where a diagonal entry is not positive): sqrt(A_ii A_jj) bounds the terms that make up
+    A_ij, each element matrix being positive semi-definite."""
     d = np.diagonal(A)
+    values = A * np.outer(c, c) if np.any(c < 0) else A
     if not np.all(d > 0):
-        return None
+        return values, None
     r = np.sqrt(_MATCH_TOL * d)
-    return np.outer(r, r)
+    return values, np.outer(r, r)
 
 
-def _agree(A, B, scale) -> bool:
-    """A and B equal to round-off: every entry within ``_MATCH_TOL`` of its ``_scale``."""
-    return bool(np.all(np.abs(A - B) <= scale))
+def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
+    """The eigenpairs of one structure (``_eigs``).
+
+    A dense one equal to a structure already solved (in ``solved``) up to a factor a on K and
+    b on M (equal spans in series; the axial and torsional, or the two bending, motions of a
+    uniform section) takes its modes, lambda times a / b: up to ``_PROPORTIONAL_LIMIT`` DOFs;
+    above, only an identical one (a = b = 1).  The vertical bending compares in the lateral
+    sign convention (``_CANON``).  A sparse one is solved on its own: ARPACK's lowest lambda
+    at 640 elements is good to about 1e-6 (the factorised K - sigma M), and a scaled one
+    would differ by that much."""
+    if sp.issparse(K):
+        return _eigs(K, M, n_modes, max_frequency)
+    c = _CANON[dofs % 6]
+    n = len(dofs)
+    Kc, k_scale = _signed_values(K, c)
+    Mc, m_scale = _signed_values(M, c)
+    comparable = k_scale is not None and m_scale is not None
+    found = None
+    if comparable:
+        tK, tM = np.trace(K), np.trace(M)
+        for n0, K0, M0, tK0, tM0, lam0, vec0 in solved:
+            if n0 == n:
+                if n > _PROPORTIONAL_LIMIT:
+                    a = b = 1.0
+                    same = np.array_equal(Kc, K0) and np.array_equal(Mc, M0)
+                else:
+                    a, b = tK / tK0, tM / tM0
+                    same = bool(np.all(np.abs(Kc - a * K0) <= k_scale)) and bool(
+                        np.all(np.abs(Mc - b * M0) <= m_scale))
+                if same:
+                    found = lam0 * (a / b), c[:, None] * vec0
+                    break
+    if found is None:
+        # all the modes (or n_modes), cut at max_frequency after: they serve any a / b
+        found = _eigs(K, M, n_modes, None)
+        if comparable:
+            solved.append((n, Kc, Mc, tK, tM, found[0], c[:, None] * found[1]))
+    lam, vec = found
+    if max_frequency is not None:
+        keep = int(np.searchsorted(lam, (2 * np.pi * max_frequency) ** 2, "right"))
+        lam, vec = lam[:keep], vec[:, :keep]
+    return lam, vec
 
 
 _BLAS = []
@@ -504,13 +549,10 @@ class FrameBridge:
         if (n_modes is None) == (max_frequency is None):
             raise ValueError("give exactly one of n_modes and max_frequency")
         structs, lams, owner = [], [], []
-        solved: list = []  # dense structures solved: (n, K, M, scales, lam, vec), canonical signs
+        solved: list = []  # the structures solved, for _structure_modes
         with _one_blas_thread():
             for dofs, K, M in self.structures():
-                if sp.issparse(K):
-                    lam_c, vec_c = _eigs(K, M, n_modes, max_frequency)
-                else:
-                    lam_c, vec_c = self._dense_modes(dofs, K, M, solved, n_modes, max_frequency)
+                lam_c, vec_c = _structure_modes(dofs, K, M, solved, n_modes, max_frequency)
                 owner.append(np.stack([np.full(len(lam_c), len(structs)), np.arange(len(lam_c))]))
                 structs.append((dofs, M, vec_c))
                 lams.append(lam_c)
@@ -543,38 +585,6 @@ class FrameBridge:
         total = np.bincount(rows[on] % 6, weights=mv[on], minlength=6)  # r^T M r per DOF kind
         return FrameModes(freqs, shapes, _energy(shapes, Mshapes),
                           _effective_mass(Mshapes, total))
-
-    def _dense_modes(self, dofs, K, M, solved, n_modes, max_frequency):
-        """The eigenpairs of one dense structure.  A structure equal to one already solved up
-        to a factor a on K and b on M (equal spans in series; the axial and torsional, or the
-        two bending, motions of a uniform section) takes its modes, lambda times a / b."""
-        c = _CANON[dofs % 6]
-        if np.any(c < 0):  # compare vertical bending in the lateral convention
-            cc = np.outer(c, c)
-            Kc, Mc = K * cc, M * cc
-        else:
-            Kc, Mc = K, M
-        n = len(dofs)
-        scales = (_scale(Kc), _scale(Mc))
-        comparable = scales[0] is not None and scales[1] is not None
-        found = None
-        if comparable:
-            tK, tM = np.trace(Kc), np.trace(Mc)
-            for n0, K0, M0, tK0, tM0, lam0, vec0 in solved:
-                if n0 == n:
-                    a, b = tK / tK0, tM / tM0
-                    if _agree(Kc, a * K0, scales[0]) and _agree(Mc, b * M0, scales[1]):
-                        found = lam0 * (a / b), c[:, None] * vec0
-                        break
-        if found is None:
-            found = _eigs(K, M, n_modes, None)
-            if comparable:
-                solved.append((n, Kc, Mc, tK, tM, found[0], c[:, None] * found[1]))
-        lam, vec = found
-        if max_frequency is not None:
-            keep = int(np.searchsorted(lam, (2 * np.pi * max_frequency) ** 2, "right"))
-            lam, vec = lam[:keep], vec[:, :keep]
-        return lam, vec
 
     def mode_line(self, shapes: np.ndarray) -> ModeLine:
         """Shapes (n_dof, n) on nodal DOFs -> piecewise cubic shapes along the deck axis."""
