@@ -321,12 +321,16 @@ def _irregularity_under_wheels(tracks, runs, inputs, path, x, dt):
             b = min(a + _STEPS_PER_BLOCK, n)
             values, slopes = _rails_stacked(irr, xp[a:b])
             values, slopes = values.reshape(b - a, -1), slopes.reshape(b - a, -1)
-            v, s = values[:, col + rail], slopes[:, col + rail]
+            v, s = np.take(values, col + rail, axis=1), np.take(slopes, col + rail, axis=1)
             if both.any():
                 v[:, both] += values[:, col[both] + 1]
                 s[:, both] += slopes[:, col[both] + 1]
-            r[a:b, into] = weight * v
-            rd[a:b, into] = vx_weight * s
+            if isinstance(into, slice):
+                np.multiply(weight, v, out=r[a:b])
+                np.multiply(vx_weight, s, out=rd[a:b])
+            else:
+                r[a:b, into] = weight * v
+                rd[a:b, into] = vx_weight * s
     phases = {}
     for i, inp in enumerate(inputs):
         run = runs[inp["run"]]

@@ -51,6 +51,11 @@ RAILS = ("z_left", "z_right", "y_left", "y_right")
 
 _CHUNK = 2_000_000  # max size of one (points x terms) block in the cosine sums
 
+# The tables of Irregularity.sampled() for spectral profiles, by what they depend on: a sweep
+# over speeds samples the same profile for every case.  Each is tens of MB: a few are kept.
+_TABLES: dict = {}
+_TABLES_KEPT = 2
+
 
 # -- component profiles ----------------------------------------------------------------------
 class Profile(Protocol):
@@ -434,13 +439,41 @@ class Irregularity:
             dx = self.min_wavelength / 20.0
         if not dx > 0:
             raise ValueError(f"dx must be positive, got {dx!r}")
-        profiles = {}
+        key = self._table_key(dx, max_points)
+        hit = _TABLES.get(key) if key is not None else None
+        if hit is None:
+            profiles = {}
+            for name in COMPONENTS:
+                p = getattr(self, name)
+                if isinstance(p, CosineSum):
+                    p = _tabulate(p, dx, self.taper, max_points)
+                profiles[name] = p
+            hit = (profiles, _fuse(self, profiles))
+            if key is not None:
+                while len(_TABLES) >= _TABLES_KEPT:
+                    _TABLES.pop(next(iter(_TABLES)))
+                _TABLES[key] = hit
+        return replace(self, **hit[0], stacked=hit[1])
+
+    def _table_key(self, dx: float, max_points: int):
+        """What the periodic tables of :meth:`sampled` depend on: every profile's terms, the
+        step and the grid's origin (the taper's start); None unless every profile is spectral
+        (periodic) or zero."""
+        import hashlib
+
+        parts = []
         for name in COMPONENTS:
             p = getattr(self, name)
-            if isinstance(p, CosineSum):
-                p = _tabulate(p, dx, self.taper, max_points)
-            profiles[name] = p
-        return replace(self, **profiles, stacked=_fuse(self, profiles))
+            if isinstance(p, Zero):
+                parts.append(None)
+            elif isinstance(p, CosineSum) and p.d_omega is not None:
+                h = hashlib.sha1()
+                for a in (p.amplitude, p.wavenumber, p.phase):
+                    h.update(np.ascontiguousarray(a, float).tobytes())
+                parts.append((h.hexdigest(), float(p.d_omega)))
+            else:
+                return None
+        return (tuple(parts), float(dx), int(max_points), float(self.taper.x_start))
 
     # -- constructors ------------------------------------------------------------------------
     @classmethod
