@@ -65,26 +65,30 @@ _PATTERN = (np.concatenate([np.repeat(idx, len(idx)) for idx in _MOTIONS]),
 _PROPS = ("E", "G", "A", "Iy", "Iz", "J", "mass", "polar_mass")
 
 
+# The Hermite element matrices as signed picks from a few distinct values (below): the same
+# operations on the same numbers as writing each entry out, so the same bits.
+_HK_PICK = np.array([0, 1, 0, 1, 1, 2, 1, 3, 0, 1, 0, 1, 1, 3, 1, 2])
+_HK_SIGN = np.array([1, 1, -1, 1, 1, 1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1], dtype=float)
+_HM_PICK = np.array([0, 1, 2, 3, 1, 4, 3, 5, 2, 3, 0, 1, 3, 5, 1, 4])
+_HM_SIGN = np.array([1, 1, 1, -1, 1, 1, 1, -1, 1, 1, 1, -1, -1, -1, -1, 1], dtype=float)
+
+
 def _hermite_k(L):
-    """Hermite bending stiffness per unit EI, (..., 4, 4) for lengths L (...,) [m]."""
-    z = np.ones_like(L)
-    return np.stack([
-        np.stack([12.0 * z, 6 * L, -12.0 * z, 6 * L], -1),
-        np.stack([6 * L, 4 * L * L, -6 * L, 2 * L * L], -1),
-        np.stack([-12.0 * z, -6 * L, 12.0 * z, -6 * L], -1),
-        np.stack([6 * L, 2 * L * L, -6 * L, 4 * L * L], -1),
-    ], -2) / (L**3)[..., None, None]
+    """Hermite bending stiffness per unit EI, (..., 4, 4) for lengths L (...,) [m]: rows
+    [12, 6L, -12, 6L], [6L, 4L^2, -6L, 2L^2], [-12, -6L, 12, -6L], [6L, 2L^2, -6L, 4L^2], / L^3."""
+    L = np.asarray(L, dtype=float)
+    u = np.stack([np.full_like(L, 12.0), 6 * L, 4 * L * L, 2 * L * L], -1) / (L**3)[..., None]
+    return (u[..., _HK_PICK] * _HK_SIGN).reshape(L.shape + (4, 4))
 
 
 def _hermite_m(L):
-    """Consistent Hermite mass per unit mass per length, (..., 4, 4)."""
-    z = np.ones_like(L)
-    return np.stack([
-        np.stack([156.0 * z, 22 * L, 54.0 * z, -13 * L], -1),
-        np.stack([22 * L, 4 * L * L, 13 * L, -3 * L * L], -1),
-        np.stack([54.0 * z, 13 * L, 156.0 * z, -22 * L], -1),
-        np.stack([-13 * L, -3 * L * L, -22 * L, 4 * L * L], -1),
-    ], -2) * (L / 420.0)[..., None, None]
+    """Consistent Hermite mass per unit mass per length, (..., 4, 4): rows
+    [156, 22L, 54, -13L], [22L, 4L^2, 13L, -3L^2], [54, 13L, 156, -22L],
+    [-13L, -3L^2, -22L, 4L^2], times L / 420."""
+    L = np.asarray(L, dtype=float)
+    u = np.stack([np.full_like(L, 156.0), 22 * L, np.full_like(L, 54.0), 13 * L, 4 * L * L,
+                  3 * L * L], -1) * (L / 420.0)[..., None]
+    return (u[..., _HM_PICK] * _HM_SIGN).reshape(L.shape + (4, 4))
 
 
 def _element_entries(props: np.ndarray, L: np.ndarray, lumped: bool):
@@ -165,16 +169,20 @@ def _eigs(K, M, n_modes, max_frequency):
     return lam, vec
 
 
-def _signed_values(A, c):
-    """S A S, S = diag(c), and its round-off yardstick ``_MATCH_TOL`` sqrt(A_ii A_jj) (None
-    where a diagonal entry is not positive): sqrt(A_ii A_jj) bounds the terms that make up
-    A_ij, each element matrix being positive semi-definite."""
+def _canonical(A, c):
+    """S A S, S = diag(c) (c = +-1)."""
+    return A * np.outer(c, c) if np.any(c < 0) else A
+
+
+def _yardstick(A):
+    """``_MATCH_TOL`` sqrt(A_ii A_jj), or None where a diagonal entry is not positive:
+    sqrt(A_ii A_jj) bounds the terms that make up A_ij, each element matrix being positive
+    semi-definite."""
     d = np.diagonal(A)
-    values = A * np.outer(c, c) if np.any(c < 0) else A
     if not np.all(d > 0):
-        return values, None
+        return None
     r = np.sqrt(_MATCH_TOL * d)
-    return values, np.outer(r, r)
+    return np.outer(r, r)
 
 
 def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
@@ -191,29 +199,34 @@ def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
         return _eigs(K, M, n_modes, max_frequency)
     c = _CANON[dofs % 6]
     n = len(dofs)
-    Kc, k_scale = _signed_values(K, c)
-    Mc, m_scale = _signed_values(M, c)
-    comparable = k_scale is not None and m_scale is not None
-    found = None
-    if comparable:
-        tK, tM = np.trace(K), np.trace(M)
-        for n0, K0, M0, tK0, tM0, lam0, vec0 in solved:
-            if n0 == n:
-                if n > _PROPORTIONAL_LIMIT:
-                    a = b = 1.0
-                    same = np.array_equal(Kc, K0) and np.array_equal(Mc, M0)
-                else:
-                    a, b = tK / tK0, tM / tM0
-                    same = bool(np.all(np.abs(Kc - a * K0) <= k_scale)) and bool(
-                        np.all(np.abs(Mc - b * M0) <= m_scale))
-                if same:
-                    found = lam0 * (a / b), c[:, None] * vec0
-                    break
+    found, mine = None, None
+    for rep in solved:
+        if rep["n"] != n:
+            continue
+        if mine is None:  # this structure's side of the comparisons, made once
+            mine = {"K": _canonical(K, c), "M": _canonical(M, c), "tK": np.trace(K),
+                    "tM": np.trace(M)}
+        if "K" not in rep:
+            rep.update(K=_canonical(rep["K0"], rep["c"]), M=_canonical(rep["M0"], rep["c"]),
+                       tK=np.trace(rep["K0"]), tM=np.trace(rep["M0"]))
+        if n > _PROPORTIONAL_LIMIT:
+            a = b = 1.0
+            same = np.array_equal(mine["K"], rep["K"]) and np.array_equal(mine["M"], rep["M"])
+        else:
+            a, b = mine["tK"] / rep["tK"], mine["tM"] / rep["tM"]
+            if "scale" not in mine:
+                mine["scale"] = _yardstick(K), _yardstick(M)
+            kd, md = mine["scale"]
+            same = (kd is not None and md is not None
+                    and bool(np.all(np.abs(mine["K"] - a * rep["K"]) <= kd))
+                    and bool(np.all(np.abs(mine["M"] - b * rep["M"]) <= md)))
+        if same:
+            found = rep["lam"] * (a / b), (c * rep["c"])[:, None] * rep["vec"]
+            break
     if found is None:
         # all the modes (or n_modes), cut at max_frequency after: they serve any a / b
         found = _eigs(K, M, n_modes, None)
-        if comparable:
-            solved.append((n, Kc, Mc, tK, tM, found[0], c[:, None] * found[1]))
+        solved.append({"n": n, "K0": K, "M0": M, "c": c, "lam": found[0], "vec": found[1]})
     lam, vec = found
     if max_frequency is not None:
         keep = int(np.searchsorted(lam, (2 * np.pi * max_frequency) ** 2, "right"))
@@ -334,8 +347,11 @@ class FrameBridge:
         lengths = np.diff(self.x[self.elements], axis=1).ravel()
         if np.any(lengths <= 0):
             raise ValueError("every element must run towards +x with a positive length")
-        for s in self.supports:
-            if not np.any(np.isclose(self.x, s.x, atol=1e-9)):
+        if self.supports:
+            at = np.array([s.x for s in self.supports], dtype=float)
+            on = np.isclose(self.x[:, None], at[None, :], atol=1e-9).any(axis=0)
+            if not on.all():
+                s = self.supports[int(np.argmin(on))]
                 raise ValueError(f"support at x = {s.x} m is not at a node")
 
     # -- construction ----------------------------------------------------------------------
@@ -383,7 +399,8 @@ class FrameBridge:
         for i, (a, b) in enumerate(zip(ends[:-1], ends[1:], strict=True)):
             pts = np.linspace(a, b, elements_per_span + 1)
             inner = [p for p in extra if a + 1e-9 < p < b - 1e-9]
-            pts = np.unique(np.concatenate([pts, inner]))
+            if inner:
+                pts = np.unique(np.concatenate([pts, inner]))
             first = len(x)
             if continuous and i > 0:
                 first -= 1  # share the node at the pier
@@ -511,7 +528,13 @@ class FrameBridge:
         r, c = pos[rows], pos[cols]
         ok = (r >= 0) & (c >= 0)
         r, c, kv, mv = r[ok], c[ok], kv[ok], mv[ok]
-        graph = sp.csr_matrix((np.ones(len(r)), (r, c)), shape=(nf, nf))
+        # the graph of the couplings, each once (i < j), in compressed rows built directly
+        up = r < c
+        order = np.argsort(r[up], kind="stable")
+        indptr = np.zeros(nf + 1, dtype=np.int32)
+        np.cumsum(np.bincount(r[up], minlength=nf), out=indptr[1:])
+        graph = sp.csr_matrix((np.ones(len(order)), c[up][order].astype(np.int32), indptr),
+                              shape=(nf, nf))
         n_comp, label = csgraph.connected_components(graph, directed=False)
         sizes = np.bincount(label, minlength=n_comp)
         members = np.argsort(label, kind="stable")  # each structure's DOFs, ascending
@@ -548,15 +571,18 @@ class FrameBridge:
         """The lowest ``n_modes`` modes, or all below ``max_frequency`` [Hz]."""
         if (n_modes is None) == (max_frequency is None):
             raise ValueError("give exactly one of n_modes and max_frequency")
-        structs, lams, owner = [], [], []
+        structs, lams = [], []
         solved: list = []  # the structures solved, for _structure_modes
         with _one_blas_thread():
             for dofs, K, M in self.structures():
                 lam_c, vec_c = _structure_modes(dofs, K, M, solved, n_modes, max_frequency)
-                owner.append(np.stack([np.full(len(lam_c), len(structs)), np.arange(len(lam_c))]))
                 structs.append((dofs, M, vec_c))
                 lams.append(lam_c)
-        lam, owner = np.concatenate(lams), np.concatenate(owner, axis=1)
+        counts = np.array([len(x) for x in lams])
+        lam = np.concatenate(lams)
+        first = np.cumsum(counts) - counts
+        block = np.repeat(np.arange(len(lams)), counts)
+        owner = np.stack([block, np.arange(len(lam)) - first[block]])  # structure, its mode
         pick = np.arange(len(lam))
         if n_modes is not None:
             pick = np.argsort(lam, kind="stable")[:n_modes]
