@@ -832,20 +832,22 @@ class _WheelPaths:
     steps it spends inside are one run, found by bisection."""
 
     def __init__(self, x: np.ndarray, cols: list):
-        self.x = np.ascontiguousarray(np.asarray(x, float)[:, cols].T)  # (wheels, steps)
+        x = np.asarray(x, float)
+        whole = len(cols) == x.shape[1] and np.array_equal(cols, np.arange(x.shape[1]))
+        self.x = np.ascontiguousarray(x if whole else np.take(x, cols, axis=1))
         self.cols = np.asarray(cols, int)
-        d = np.diff(self.x, axis=1)
-        up = np.all(d >= 0, axis=1)
-        self.down = ~up & np.all(d <= 0, axis=1)
+        up = (self.x[1:] >= self.x[:-1]).all(axis=0)
+        self.down = np.zeros_like(up)
+        if not up.all():
+            rest = np.flatnonzero(~up)
+            self.down[rest] = (self.x[1:, rest] <= self.x[:-1, rest]).all(axis=0)
         self.other = ~up & ~self.down  # not monotonic: every step
-        self.rising = self.x.copy()  # each wheel's positions in rising order
-        self.rising[self.down] = self.x[self.down, ::-1]
 
     def _runs(self, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
         """Each wheel's steps a <= k < b with lo < x < hi (every step where not monotonic)."""
-        n = self.x.shape[1]
-        a = _bisect(self.rising, lo, right=True)
-        b = _bisect(self.rising, hi, right=False)
+        n = self.x.shape[0]
+        a = _bisect(self.x, lo, self.down, right=True)
+        b = _bisect(self.x, hi, self.down, right=False)
         a[self.down], b[self.down] = n - b[self.down], n - a[self.down]
         a[self.other], b[self.other] = 0, n
         return a, np.maximum(b, a)
@@ -853,31 +855,34 @@ class _WheelPaths:
     def static(self, xg: np.ndarray, line: np.ndarray, q0: np.ndarray) -> np.ndarray:
         """sum_w q0_w line(x_w(t)) (steps,), line linear between the points xg and zero
         outside them (np.interp), from the steps where line(x_w) may be non-zero only."""
-        n = self.x.shape[1]
+        n, w = self.x.shape
         nz = np.flatnonzero(line)
         if not nz.size:
             return np.zeros(n)
         # line(x) = 0 exactly for x <= lo and for x >= hi
         a, b = self._runs(xg[max(nz[0] - 1, 0)], xg[min(nz[-1] + 1, xg.size - 1)])
         size = b - a
-        rows = np.repeat(np.arange(a.size), size)
         steps = np.arange(int(size.sum())) + np.repeat(a - (np.cumsum(size) - size), size)
-        vals = np.interp(self.x[rows, steps], xg, line, left=0.0, right=0.0)
-        return np.bincount(steps, weights=vals * q0[self.cols[rows]], minlength=n)
+        flat = steps * w + np.repeat(np.arange(w), size)
+        vals = np.interp(np.take(self.x, flat), xg, line, left=0.0, right=0.0)
+        vals *= np.repeat(q0[self.cols], size)
+        return np.bincount(steps, weights=vals, minlength=n)
 
 
-def _bisect(rows: np.ndarray, v: float, *, right: bool) -> np.ndarray:
-    """np.searchsorted(row, v, "right" or "left") of every row of ``rows`` (each rising)."""
-    n = rows.shape[1]
-    lo, hi = np.zeros(rows.shape[0], int), np.full(rows.shape[0], n)
-    idx = np.arange(rows.shape[0])
+def _bisect(x: np.ndarray, v: float, reverse: np.ndarray, *, right: bool) -> np.ndarray:
+    """np.searchsorted(column, v, "right" or "left") of every column of ``x`` (steps, wheels),
+    each rising, or falling where ``reverse`` (then of the column read backwards)."""
+    n = x.shape[0]
+    lo, hi = np.zeros(x.shape[1], int), np.full(x.shape[1], n)
+    idx = np.arange(x.shape[1])
     while True:
         open_ = lo < hi
         if not open_.any():
             return lo
         mid = (lo + hi) // 2
-        x = rows[idx, np.minimum(mid, n - 1)]
-        after = (x <= v) if right else (x < v)  # v lies after mid
+        at = np.minimum(mid, n - 1)
+        val = x[np.where(reverse, n - 1 - at, at), idx]
+        after = (val <= v) if right else (val < v)  # v lies after mid
         lo = np.where(open_ & after, mid + 1, lo)
         hi = np.where(open_ & ~after, mid, hi)
 
