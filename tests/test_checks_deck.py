@@ -327,3 +327,53 @@ def test_static_lm71_cases_are_kept_per_deck_content():
     assert dk.lm71_twist(None, deck_of(make_result(b, np.zeros((2, b.n_modes)),
                                                    spans=[20.0])), speed_kmh=250.0).value \
         == first.value  # (computed afresh: the same)
+
+
+# -- the modes seen where the points are ------------------------------------------------------
+def test_modes_on_a_span_are_those_of_its_span():
+    """On simply supported spans every mode lives on one span: the modes ModeLine.modes_on
+    gives for a span evaluate to the full shapes there, and every other mode to exact 0."""
+    b = bridge([20.0, 30.0], elements=6)
+    deck = deck_of(make_result(b, np.zeros((3, b.frequencies.size)), spans=[20.0, 30.0]))
+    tr = deck.tracks["T1"]
+    x = np.linspace(0.0, 19.99, 57)
+    modes = tr.modes_on(float(x[0]), float(x[-1]), "z")
+    assert 0 < modes.size < b.frequencies.size
+    full = tr.shapes(x, "z")
+    np.testing.assert_array_equal(tr.shapes(x, "z", modes=modes), full[modes])
+    others = np.setdiff1d(np.arange(b.frequencies.size), modes)
+    assert not np.any(full[others])
+    lo, hi = tr.line.extent(modes, ("z", "rx"))
+    assert lo < 1e-6 and 20.0 - 1e-6 < hi < 20.0 + 1e-6
+
+
+def test_peak_over_blocks_is_the_peak_of_the_whole_product():
+    """_peak (blocks of points, steps ruled out by a bound) finds the value and place that
+    np.argmax of |q @ S| over every step and point gives, ties included."""
+    rng = np.random.default_rng(7)
+    n, m, p = 600, 12, 40
+    q = rng.normal(size=(n, m)) * np.exp(-((np.arange(n)[:, None] - 300) / 60.0) ** 2)
+    shapes = np.zeros((m, p))
+    shapes[:6, :20] = rng.normal(size=(6, 20))  # modes 0-5 on the first 20 points
+    shapes[6:, 20:] = rng.normal(size=(6, 20))
+    q[450] = q[int(np.argmax(np.abs(q @ shapes).max(axis=1)))]  # the peak twice: a tie
+    full = np.abs(q @ shapes)
+    k, i = np.unravel_index(int(np.argmax(full)), full.shape)
+    blocks = [(slice(0, 20), np.arange(6)), (slice(20, 40), np.arange(6, 12))]
+    val, kk, ii = dk._peak(q, blocks, lambda sl, modes: shapes[modes][:, sl], chunk=64)
+    assert (kk, ii) == (k, i)
+    assert val == pytest.approx(full[k, i], rel=1e-14)
+
+
+def test_wheel_paths_sum_the_static_line_as_interp_does():
+    rng = np.random.default_rng(3)
+    t = np.arange(800) * 0.01
+    x = np.stack([-5.0 + 20.0 * t, 60.0 - 15.0 * t, 10.0 + 4.0 * np.sin(7.0 * t),
+                  3.0 + 0.0 * t], axis=1)
+    xg = np.linspace(-2.0, 52.0, 541)
+    line = np.where((xg > 12.0) & (xg < 30.0), np.sin(xg), 0.0)
+    q0 = rng.normal(size=4)
+    for cols in ([0, 1, 2, 3], [1, 3]):
+        ref = np.interp(x[:, cols], xg, line, left=0.0, right=0.0) @ q0[cols]
+        np.testing.assert_allclose(dk._WheelPaths(x, cols).static(xg, line, q0), ref,
+                                   rtol=0, atol=1e-14)

@@ -139,3 +139,22 @@ def test_vectorised_over_steps_and_wheels():
     assert r.shape == (4, 201, 4)
     r0, _ = irr.rails(x[:, 2])
     np.testing.assert_array_equal(r[:, :, 2], r0)
+
+
+def test_rails_stacked_are_the_rails_on_the_last_axis():
+    for irr in (random(), random().sampled(), semi().sampled()):
+        x = np.linspace(-60.0, 220.0, 3 * 7001).reshape(7001, 3)
+        r, dr = irr.rails(x)
+        rs, drs = irr.rails_stacked(x)
+        assert rs.shape == x.shape + (4,)
+        np.testing.assert_array_equal(np.moveaxis(rs, -1, 0), r)
+        np.testing.assert_array_equal(np.moveaxis(drs, -1, 0), dr)
+
+
+def test_sampled_tables_are_kept_for_the_same_profile():
+    a, b = random().sampled(), random().sampled()
+    assert a.stacked is b.stacked  # the same profile: the tables of the first
+    c = Irregularity.from_psd("fra-psd", fra_class=5, x_start=-40.0, x_end=200.0,
+                              seed=1).sampled()
+    assert c.stacked is not a.stacked  # another grid origin
+    np.testing.assert_array_equal(a.rails(X)[0], b.rails(X)[0])
