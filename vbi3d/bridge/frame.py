@@ -541,16 +541,21 @@ class FrameBridge:
         starts = np.concatenate([[0], np.cumsum(sizes)])
         local = np.empty(nf, dtype=int)
         local[members] = np.arange(nf) - starts[label[members]]
-        spring = self._springs()[free]
+        spring = self._support_dofs()[1][free]
+        springs = bool(spring.any())
         # Dense structures: all their entries summed in one pass into one flat buffer.
         dense = sizes <= _DENSE_LIMIT
         offset = np.concatenate([[0], np.cumsum(np.where(dense, sizes**2, 0))])
         lab = label[r]
-        d = dense[lab]
-        flat = offset[lab[d]] + local[r[d]] * sizes[lab[d]] + local[c[d]]
-        Kbuf = np.bincount(flat, weights=kv[d], minlength=offset[-1])
-        Mbuf = np.bincount(flat, weights=mv[d], minlength=offset[-1])
-        if not dense.all():
+        if dense.all():
+            flat = offset[lab] + local[r] * sizes[lab] + local[c]
+            Kbuf = np.bincount(flat, weights=kv, minlength=offset[-1])
+            Mbuf = np.bincount(flat, weights=mv, minlength=offset[-1])
+        else:
+            d = dense[lab]
+            flat = offset[lab[d]] + local[r[d]] * sizes[lab[d]] + local[c[d]]
+            Kbuf = np.bincount(flat, weights=kv[d], minlength=offset[-1])
+            Mbuf = np.bincount(flat, weights=mv[d], minlength=offset[-1])
             by = np.argsort(lab, kind="stable")
             cut = np.searchsorted(lab[by], np.arange(n_comp + 1))
         for i in range(n_comp):
@@ -559,7 +564,8 @@ class FrameBridge:
             if dense[i]:
                 Ki = Kbuf[offset[i]:offset[i + 1]].reshape(n, n)
                 Mi = Mbuf[offset[i]:offset[i + 1]].reshape(n, n)
-                Ki[np.arange(n), np.arange(n)] += spring[idx]
+                if springs:
+                    Ki[np.arange(n), np.arange(n)] += spring[idx]
             else:
                 e = by[cut[i]:cut[i + 1]]
                 li, lj = local[r[e]], local[c[e]]
