@@ -194,11 +194,12 @@ class Result:
         if "vertical" in c and c["vertical"].size:
             static = np.asarray(c["static_vertical"])
             ok = static > 0
-            ratio = c["vertical"][:, ok] / static[ok]
-            out["min_wheel_load_ratio"] = float(np.min(ratio)) if ratio.size else None
-            out["max_wheel_unloading"] = (
-                float(np.max(1.0 - ratio)) if ratio.size else None
-            )
+            ratio = (c["vertical"] / static if ok.all()
+                     else np.take(c["vertical"], np.flatnonzero(ok), axis=1) / static[ok])
+            low = np.min(ratio) if ratio.size else None
+            out["min_wheel_load_ratio"] = None if low is None else float(low)
+            # max(1 - ratio) = 1 - min(ratio): rounding keeps the order
+            out["max_wheel_unloading"] = None if low is None else float(1.0 - low)
             if "lateral_gap" in c and np.asarray(c["lateral_gap"]).size:
                 out["max_wheel_rail_lateral_m"] = float(np.max(np.abs(c["lateral_gap"])))
             if "lifted" in c:
