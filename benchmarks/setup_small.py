@@ -4,7 +4,8 @@ Three measurements, each printed as a table and summed up in one JSON line at th
 
 * ``bridge``: frame assembly and eigen-solution (``FrameBridge.from_spans`` +
   ``ModalBridge.from_frame``, 30 modes) of one 40 m span of 10 to 640 elements: the time, the
-  exponent of time against elements (a least-squares fit from 40 elements on) and, with
+  time of the eigen-solver calls it makes, each timed alone (``eigen``: the set-up's floor),
+  the exponent of time against elements (a least-squares fit from 40 elements on) and, with
   ``--against FILE`` (another version of ``vbi3d/bridge/frame.py``, e.g. ``git show
   REV:vbi3d/bridge/frame.py > /tmp/frame_rev.py``), the other version's time measured in the
   same loop, the two alternating, and how far its modes are from this version's;
@@ -84,6 +85,25 @@ def _agreement(a, b) -> tuple[float, float]:
     return df, worst
 
 
+def _solver_floor(frame_mod, n_el, repeat) -> float:
+    """CPU time [s] of the eigen-solver calls (``_eigs``) one set-up makes, each timed alone."""
+    from vbi3d.bridge.section import Section
+
+    calls, solve = [], frame_mod._eigs
+
+    def record(K, M, *rest):
+        calls.append((K.copy(), M.copy(), *rest))
+        return solve(K, M, *rest)
+
+    frame_mod._eigs = record
+    try:
+        frame_mod.FrameBridge.from_spans([SPAN], Section(**SECTION),
+                                         elements_per_span=n_el).modes(n_modes=N_MODES)
+    finally:
+        frame_mod._eigs = solve
+    return sum(_best(lambda c=c: solve(*c), repeat)[0] for c in calls)
+
+
 def bench_bridge(args) -> dict:
     import vbi3d.bridge.frame as this
 
@@ -91,7 +111,7 @@ def bench_bridge(args) -> dict:
     rows = []
     print(f"bridge set-up: one {SPAN:.0f} m span, {N_MODES} modes "
           f"(fastest of {args.repeat}, CPU time)")
-    head = f"{'elements':>8} {'this [ms]':>10}"
+    head = f"{'elements':>8} {'this [ms]':>10} {'eigen [ms]':>11}"
     if other:
         head += f" {'other [ms]':>11} {'ratio':>6} {'df/f':>8} {'shapes':>8}"
     print(head)
@@ -105,8 +125,10 @@ def bench_bridge(args) -> dict:
             if other:
                 t, b_old = _best(_bridge_of(other, n_el), 1)
                 t_old = min(t_old, t)
-        row = {"elements": n_el, "this_ms": round(1e3 * t_new, 3)}
-        line = f"{n_el:8d} {1e3 * t_new:10.2f}"
+        t_eig = _solver_floor(this, n_el, rep)
+        row = {"elements": n_el, "this_ms": round(1e3 * t_new, 3),
+               "eigen_ms": round(1e3 * t_eig, 3)}
+        line = f"{n_el:8d} {1e3 * t_new:10.2f} {1e3 * t_eig:11.2f}"
         if other:
             df, ds = _agreement(b_old, b_new)
             row.update(other_ms=round(1e3 * t_old, 3), ratio=round(t_old / t_new, 2),
