@@ -98,6 +98,19 @@ class ModeLine:
         return _polyval(coef if modes is None else coef[modes], self.length, seg, xi, derivative)
 
     @cached_property
+    def digest(self) -> str:
+        """SHA-1 (hex) of the segments and every coefficient: equal for equal lines, so that
+        what is computed from a line's content can be kept for another line object equal to
+        it (the deck checks of every case of a sweep on one bridge)."""
+        import hashlib
+
+        h = hashlib.sha1()
+        for a in (self.x0, self.length, *(self.coef[q] for q in sorted(self.coef))):
+            h.update(np.ascontiguousarray(a, float).tobytes())
+            h.update(repr(np.shape(a)).encode())
+        return h.hexdigest()
+
+    @cached_property
     def _nonzero(self) -> dict:
         """Per quantity, (n_modes, segments): whether the mode's polynomial there is not zero."""
         return {q: np.any(c != 0.0, axis=2) for q, c in self.coef.items()}

@@ -362,11 +362,7 @@ def _deck_key(deck: Deck) -> str:
     h = hashlib.sha1(np.ascontiguousarray(deck.frequencies, float).tobytes())
     for name in sorted(deck.tracks):
         t = deck.tracks[name]
-        h.update(f"{name}:{t.eccentricity!r}:{t.height!r}".encode())
-        h.update(np.ascontiguousarray(t.line.x0, float).tobytes())
-        h.update(np.ascontiguousarray(t.line.length, float).tobytes())
-        for q in sorted(t.line.coef):
-            h.update(np.ascontiguousarray(t.line.coef[q], float).tobytes())
+        h.update(f"{name}:{t.eccentricity!r}:{t.height!r}:{t.line.digest}".encode())
     if len(_DECK_KEYS) > 64:
         _DECK_KEYS.clear()
     _DECK_KEYS[id(deck)] = (deck, h.hexdigest())
@@ -430,7 +426,12 @@ def lm71_twist(result, deck: Deck, *, speed_kmh: float | None = None, gauge: flo
 
 def _lm71_deflection(deck: Deck, m, h: float, step: float):
     """Largest downward rail deflection of member m under unfactored LM71 on its own track
-    (track, x, value [m])."""
+    (track, x, value [m]); kept with the static cases (the same for the vertical deflection
+    and the comfort deflection, and for every case on one bridge)."""
+    key = (_deck_key(deck), "deflection", float(m.x0), float(m.x1), float(h), float(step))
+    hit = _STATIC.get(key)
+    if hit is not None:
+        return hit
     xl = _load_grid(deck, h)
     x = _member_points(m, step)
     best = None
@@ -439,6 +440,9 @@ def _lm71_deflection(deck: Deck, m, h: float, step: float):
         j = int(np.argmax(v))
         if best is None or v[j] > best[2]:
             best = (tr.name, float(x[j]), float(v[j]))
+    if len(_STATIC) > 512:
+        _STATIC.clear()
+    _STATIC[key] = best
     return best
 
 

@@ -170,9 +170,22 @@ def _member_edges(scenario: dict, x0: float, x1: float, members_m) -> tuple[list
     return [(x0, x1)], "one member, the whole deck (the scenario gives no spans)", 1
 
 
+_SHARES: dict = {}  # _shares by the line's content: the same for every case on one bridge
+
+
 def _shares(line: ModeLine, quantity: str, edges: list, h: float = 0.05) -> np.ndarray:
     """Share (modes, members) of each mode's int phi^2 dx that lies in each member (each sum
-    over the modes not zero there, :meth:`ModeLine.modes_on`)."""
+    over the modes not zero there, :meth:`ModeLine.modes_on`); kept for an equal line."""
+    key = (line.digest, quantity, tuple(tuple(map(float, e)) for e in edges), float(h))
+    hit = _SHARES.get(key)
+    if hit is None:
+        if len(_SHARES) > 64:
+            _SHARES.clear()
+        hit = _SHARES[key] = _member_shares(line, quantity, edges, h)
+    return hit.copy()
+
+
+def _member_shares(line: ModeLine, quantity: str, edges: list, h: float) -> np.ndarray:
     x = grid(line.x_start, line.x_end, h)
     w = np.gradient(x)  # trapezoid-like weights
     total = np.zeros(line.n_modes)
