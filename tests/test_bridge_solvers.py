@@ -70,3 +70,34 @@ def test_antisymmetric_mode_sign_is_its_first_crest():
     z = line.evaluate([L / 4, 3 * L / 4], "z")[0]
     assert z[0] > 0 > z[1]
     assert z[0] == pytest.approx(-z[1], rel=1e-9)
+
+
+def test_proportional_structures_share_their_modes(monkeypatch):
+    # A uniform section: the lateral bending is the vertical one with E*Iz for E*Iy (the same
+    # mass), the torsion the axial one with G*J, polar_mass for E*A, mass.  Their modes come
+    # from the one solved, lambda scaled: the same to 1e-10 as solving each (measured 1e-11).
+    frame = FrameBridge.from_spans([32.0], SEC, elements_per_span=40)
+    shared = frame.modes(n_modes=30)
+    monkeypatch.setattr(frame_module, "_PROPORTIONAL_LIMIT", 0)
+    each = FrameBridge.from_spans([32.0], SEC, elements_per_span=40).modes(n_modes=30)
+    np.testing.assert_allclose(shared.frequencies, each.frequencies, rtol=1e-10)
+    assert _projector_gap(shared.shapes, each.shapes) < 1e-8
+    types = np.array(shared.types)
+    f_v, f_l = (np.asarray(shared.frequencies)[types == t][:3] for t in ("vertical", "lateral"))
+    np.testing.assert_allclose(f_l / f_v, np.sqrt(SEC.Iz / SEC.Iy), rtol=1e-12)
+
+
+def test_arpack_is_asked_for_more_modes_where_the_lowest_need_them(monkeypatch):
+    # Sparse structures are first asked for _SPARSE_FIRST modes, and for more while the lowest
+    # n_modes of all structures may lie beyond the last one found: the same modes as asking
+    # each for n_modes at once (here 2 asked first, so the vertical bending is asked 3 times).
+    def modes():
+        return FrameBridge.from_spans([40.0, 40.0, 40.0], SEC, continuous=True,
+                                      elements_per_span=60).modes(n_modes=24)
+
+    monkeypatch.setattr(frame_module, "_SPARSE_FIRST", 2)
+    few = modes()
+    monkeypatch.setattr(frame_module, "_SPARSE_FIRST", 10**6)
+    all_at_once = modes()
+    np.testing.assert_allclose(few.frequencies, all_at_once.frequencies, rtol=1e-10)
+    assert _projector_gap(few.shapes, all_at_once.shapes) < 1e-8

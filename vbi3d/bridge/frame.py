@@ -32,6 +32,8 @@ __all__ = ["FrameBridge", "FrameModes", "element_matrices"]
 # shift-invert Lanczos: on the banded frame matrices with 30 wanted modes the dense solve is
 # 10x faster at 80 DOFs and even at 300 (benchmarks/setup_small.py, "eigen-solver").
 _DENSE_LIMIT = 300
+# Modes first asked of ARPACK per structure when n_modes are wanted (more where needed).
+_SPARSE_FIRST = 10
 _SIGMA = -1.0  # the shift [rad^2/s^2]: just below zero, safe even when a mechanism leaves K singular
 _DSYGVD = scipy.linalg.lapack.dsygvd
 _DSYGVX = scipy.linalg.lapack.dsygvx
@@ -579,11 +581,32 @@ class FrameBridge:
             raise ValueError("give exactly one of n_modes and max_frequency")
         structs, lams = [], []
         solved: list = []  # the structures solved, for _structure_modes
+        sparse = []  # [structure, K, M, modes asked] of the ARPACK ones, for n_modes
         with _one_blas_thread():
             for dofs, K, M in self.structures():
-                lam_c, vec_c = _structure_modes(dofs, K, M, solved, n_modes, max_frequency)
+                if sp.issparse(K) and n_modes is not None:
+                    # ARPACK's time grows with the modes asked (2.2 times from 10 to 30): ask
+                    # for a few, then more only where the lowest n_modes of all may need them
+                    k = min(n_modes, _SPARSE_FIRST, K.shape[0] - 2)
+                    sparse.append([len(structs), K, M, k])
+                    lam_c, vec_c = _eigs(K, M, k, None)
+                else:
+                    lam_c, vec_c = _structure_modes(dofs, K, M, solved, n_modes, max_frequency)
                 structs.append((dofs, M, vec_c))
                 lams.append(lam_c)
+            while sparse:
+                union = np.concatenate(lams)
+                cut = np.inf if len(union) < n_modes else np.partition(union, n_modes - 1)[
+                    n_modes - 1]  # the lowest n_modes can only fall below it
+                more = []
+                for entry in sparse:
+                    i, K, M, k = entry
+                    if k < min(n_modes, K.shape[0] - 2) and not lams[i].max() > cut:
+                        entry[3] = k = min(2 * k, n_modes, K.shape[0] - 2)
+                        lams[i], vec_c = _eigs(K, M, k, None)
+                        structs[i] = (structs[i][0], M, vec_c)
+                        more.append(entry)
+                sparse = more
         counts = np.array([len(x) for x in lams])
         lam = np.concatenate(lams)
         first = np.cumsum(counts) - counts
