@@ -406,9 +406,18 @@ def lm71_twist(result, deck: Deck, *, speed_kmh: float | None = None, gauge: flo
     best = None
     for tr in deck.tracks.values():
         xw = _twist_windows(tr, base, step)
-        e = _twist_shapes(tr, xw, base, gauge)
+        made: dict = {}  # the twist shapes, evaluated once if a loaded track is not kept
+
+        def effect(tr=tr, xw=xw, made=made):
+            if "e" not in made:
+                made["e"] = _twist_shapes(tr, xw, base, gauge)
+            return made["e"]
+
         for loaded in deck.tracks.values():
-            v, i, _ = _lm71_static(deck, e, loaded, xl, h)
+            key = ("lm71 twist", tr.name, loaded.name, float(base), float(gauge), float(step),
+                   float(h))
+            v, i = _kept(deck, key, lambda loaded=loaded, effect=effect:
+                         _lm71_static(deck, effect(), loaded, xl, h)[:2])
             j = int(np.argmax(v))
             if best is None or v[j] > best[0]:
                 best = (float(v[j]), tr.name, float(xw[j]), loaded.name, float(xl[i[j]]))
@@ -422,6 +431,18 @@ def lm71_twist(result, deck: Deck, *, speed_kmh: float | None = None, gauge: flo
                f"alpha = {alpha:g}",
         note=f"static, from the {deck.frequencies.size} modes of the run (q = Q/omega^2); one "
              f"track loaded at a time; gauge s = {gauge:g} m")
+
+
+def _kept(deck: Deck, key: tuple, compute):
+    """compute() of a static case on the deck, kept with the static cases under the deck's
+    content and ``key`` for the next call (a tuple of arrays, returned as copies)."""
+    key = (_deck_key(deck), *key)
+    hit = _STATIC.get(key)
+    if hit is None:
+        if len(_STATIC) > 512:
+            _STATIC.clear()
+        hit = _STATIC[key] = tuple(compute())
+    return tuple(np.array(a, copy=True) for a in hit)
 
 
 def _lm71_deflection(deck: Deck, m, h: float, step: float):
@@ -626,6 +647,13 @@ def _member_ends(deck: Deck) -> list:
     return out
 
 
+def _from_chord(tr, m, x: np.ndarray) -> np.ndarray:
+    """Lateral shapes at the points x of member m less their chord between its ends."""
+    ph = tr.shapes(x, "y")
+    t = (x - m.x0) / m.length
+    return ph - (np.outer(ph[:, 0], 1 - t) + np.outer(ph[:, -1], t))
+
+
 def _slope_shapes(tr, x: float, before, after) -> np.ndarray:
     """Plan angle after the point less the angle before it (modes,): one deck's end angle at
     an abutment, the change of angle between two decks at a joint."""
@@ -667,20 +695,24 @@ def lateral_deformation(result, deck: Deck, *, speed_kmh: float | None = None,
     for tr in deck.tracks.values():
         for m in deck.members:
             x = _member_points(m, step)
-            ph = tr.shapes(x, "y")
-            t = (x - m.x0) / m.length
-            chord = np.outer(ph[:, 0], 1 - t) + np.outer(ph[:, -1], t)
             for loaded in deck.tracks.values():
-                worst, line = _lateral_effect(deck, ph - chord, loaded, h)
+                key = ("lateral member", tr.name, loaded.name, float(m.x0), float(m.x1),
+                       float(step), float(h))
+                worst, line = _kept(deck, key, lambda tr=tr, m=m, x=x, loaded=loaded:
+                                    _lateral_effect(deck, _from_chord(tr, m, x), loaded, h))
                 d = qn * worst + abs(ql * line)
                 j = int(np.argmax(d))
                 r = m.length ** 2 / (8 * d[j]) if d[j] > 0 else math.inf
                 if radius is None or r < radius[0]:
                     radius = (r, float(d[j]), tr.name, float(x[j]), m, loaded.name)
         for x, before, after in _member_ends(deck):
-            s = _slope_shapes(tr, x, before, after)[:, None]
             for loaded in deck.tracks.values():
-                worst, line = _lateral_effect(deck, s, loaded, h)
+                key = ("lateral end", tr.name, loaded.name, float(x),
+                       before and (before.x0, before.x1), after and (after.x0, after.x1),
+                       float(h))
+                worst, line = _kept(deck, key, lambda tr=tr, x=x, b=before, a=after,
+                                    loaded=loaded: _lateral_effect(
+                                        deck, _slope_shapes(tr, x, b, a)[:, None], loaded, h))
                 a = float(qn * worst[0] + abs(ql * line[0]))
                 where = (f"joint of {before.name} and {after.name}" if before and after else
                          f"end of {(before or after).name}")
