@@ -78,7 +78,7 @@ def test_proportional_structures_share_their_modes(monkeypatch):
     # from the one solved, lambda scaled: the same to 1e-10 as solving each (measured 1e-11).
     frame = FrameBridge.from_spans([32.0], SEC, elements_per_span=40)
     shared = frame.modes(n_modes=30)
-    monkeypatch.setattr(frame_module, "_PROPORTIONAL_LIMIT", 0)
+    monkeypatch.setattr(frame_module, "_PROPORTIONAL_KAPPA", 0.0)
     each = FrameBridge.from_spans([32.0], SEC, elements_per_span=40).modes(n_modes=30)
     np.testing.assert_allclose(shared.frequencies, each.frequencies, rtol=1e-10)
     assert _projector_gap(shared.shapes, each.shapes) < 1e-8

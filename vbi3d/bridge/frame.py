@@ -42,11 +42,13 @@ _DSYGVX = scipy.linalg.lapack.dsygvx
 # an element's length, to the third power in the stiffness) and of the assembly, far below
 # what changes a frequency by 1e-10.
 _MATCH_TOL = 1e-12
-# Up to this many DOFs a structure proportional to one solved (a K, b M) takes its modes: the
-# lowest frequency of a fine mesh is as sensitive to the last bit of each entry as the solver
-# is (1e-10 at 60 elements per span, 1e-9 at 100: a K and the assembled K differ by that much),
-# within 2e-11 up to 50 elements; above, only equal structures (a = b = 1) share theirs.
-_PROPORTIONAL_LIMIT = 100
+# A structure proportional to one solved (a K, b M) takes its modes where the solved one's
+# kappa = max(K_ii / M_ii) / lambda_1 is at most this: the lowest frequency moves with the last
+# bits of the entries (a K and the assembled K differ there) as kappa times round-off.  Bending
+# has kappa ~ 1e7 at 40 elements per span (shared modes within 2e-11 of solving each), 5.6e7
+# at 60 (3e-10); kappa grows as elements^4, axial and torsion as elements^2 (3e4 at 320).
+# Above it, only identical structures (a = b = 1, equal spans in series) share their modes.
+_PROPORTIONAL_KAPPA = 3e7
 # The sign that maps vertical bending (uz, ry: dw/dx = -ry) onto the lateral bending
 # convention (uy, rz: dv/dx = +rz), so that the two bendings of one section compare as equal.
 _CANON = np.array([1.0, 1.0, 1.0, 1.0, -1.0, 1.0])
@@ -192,8 +194,8 @@ def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
 
     A dense one equal to a structure already solved (in ``solved``) up to a factor a on K and
     b on M (equal spans in series; the axial and torsional, or the two bending, motions of a
-    uniform section) takes its modes, lambda times a / b: up to ``_PROPORTIONAL_LIMIT`` DOFs;
-    above, only an identical one (a = b = 1).  The vertical bending compares in the lateral
+    uniform section) takes its modes, lambda times a / b, where the solved one is well enough
+    conditioned (``_PROPORTIONAL_KAPPA``); else only an identical one (a = b = 1) does.  The vertical bending compares in the lateral
     sign convention (``_CANON``).  A sparse one is solved on its own: ARPACK's lowest lambda
     at 640 elements is good to about 1e-6 (the factorised K - sigma M), and a scaled one
     would differ by that much."""
@@ -211,7 +213,11 @@ def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
         if "K" not in rep:
             rep.update(K=_canonical(rep["K0"], rep["c"]), M=_canonical(rep["M0"], rep["c"]),
                        tK=np.trace(rep["K0"]), tM=np.trace(rep["M0"]))
-        if n > _PROPORTIONAL_LIMIT:
+        if "kappa" not in rep:
+            lam1 = rep["lam"][0] if len(rep["lam"]) else 0.0
+            top = np.max(np.diagonal(rep["K0"]) / np.diagonal(rep["M0"]))
+            rep["kappa"] = top / lam1 if lam1 > 0 and np.isfinite(top) else np.inf
+        if rep["kappa"] > _PROPORTIONAL_KAPPA:
             a = b = 1.0
             same = np.array_equal(mine["K"], rep["K"]) and np.array_equal(mine["M"], rep["M"])
         else:
