@@ -103,7 +103,11 @@ def derailment_quotient(result, *, flange_angle_deg: float = 70.0, friction: flo
         raise NotEvaluated("no lateral wheel forces (contact/lateral): a 2D run")
     n, how = _window_steps(result, window_m)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(q > 0, np.abs(y) / q, 0.0)
+        ratio = np.abs(y)
+        loaded = q > 0
+        np.divide(ratio, q, out=ratio, where=loaded)
+        if not loaded.all():
+            ratio[~loaded] = 0.0
     ratio = sliding_mean(ratio if np.isfinite(ratio).all() else np.nan_to_num(ratio), n)
     k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
     if limit is None:
