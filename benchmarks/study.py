@@ -13,8 +13,8 @@ per second, and the mean CPU time of a case in its worker (``worker.cpu_s`` of i
 a machine shared with other jobs, workers / that is the rate on free cores); and where one
 case's time goes (scenario for the speed, coupled system, stepping, result arrays,
 post-processing: summary and checks, writing its JSON record and, for comparison, its HDF5
-time histories), CPU time in this process on one BLAS thread (as in a worker), fastest of
-three.
+time histories), CPU time in this process on one thread per BLAS and OpenMP pool (as in a
+worker), fastest of three.
 
     python benchmarks/study.py [--workers 2] [--only speeds seeds split] [--no-dask]
                                [--speeds 200:350:2.5] [--seeds 20] [--folder DIR]
@@ -63,15 +63,12 @@ def _timed_sweep(data, speeds, seeds, folder, **kw) -> tuple[float, float]:
 
 
 def split(data, repeat: int = 3) -> dict:
-    """Where one case's time goes [s], fastest of ``repeat``, in this process, with one BLAS
-    thread as in a sweep's worker (the CPU time of more threads would count them all)."""
-    from threadpoolctl import threadpool_limits
+    """Where one case's time goes [s], fastest of ``repeat``, in this process, with one thread
+    in every BLAS and OpenMP pool as in a sweep's worker (the CPU time of more threads would
+    count them all); the process stays so."""
+    from vbi3d.post.sweep import _one_thread
 
-    with threadpool_limits(limits=1):
-        return _split(data, repeat)
-
-
-def _split(data, repeat: int) -> dict:
+    _one_thread()
     from vbi3d.post.checks import check_result
     from vbi3d.scenario import Scenario
     from vbi3d.solve.engine import integrate
