@@ -87,17 +87,22 @@ def test_proportional_structures_share_their_modes(monkeypatch):
     np.testing.assert_allclose(f_l / f_v, np.sqrt(SEC.Iz / SEC.Iy), rtol=1e-12)
 
 
-def test_arpack_is_asked_for_more_modes_where_the_lowest_need_them(monkeypatch):
-    # Sparse structures are first asked for _SPARSE_FIRST modes, and for more while the lowest
-    # n_modes of all structures may lie beyond the last one found: the same modes as asking
-    # each for n_modes at once (here 2 asked first, so the vertical bending is asked 3 times).
+@pytest.mark.parametrize("spans, continuous, n_el", [
+    ([40.0, 40.0, 40.0], True, 60),  # a 358-DOF vertical bending: ARPACK
+    ([40.0], False, 100),  # a 200-DOF one: dsygvx
+])
+def test_solvers_are_asked_for_more_modes_where_the_lowest_need_them(monkeypatch, spans,
+                                                                     continuous, n_el):
+    # ARPACK and dsygvx structures are first asked for _FIRST_ASKED modes, and for twice as
+    # many while the lowest n_modes of all structures may lie beyond the last one found: the
+    # same modes as asking each for n_modes at once (here 2 first: 2, 4, 8, 16).
     def modes():
-        return FrameBridge.from_spans([40.0, 40.0, 40.0], SEC, continuous=True,
-                                      elements_per_span=60).modes(n_modes=24)
+        return FrameBridge.from_spans(spans, SEC, continuous=continuous,
+                                      elements_per_span=n_el).modes(n_modes=24)
 
-    monkeypatch.setattr(frame_module, "_SPARSE_FIRST", 2)
+    monkeypatch.setattr(frame_module, "_FIRST_ASKED", 2)
     few = modes()
-    monkeypatch.setattr(frame_module, "_SPARSE_FIRST", 10**6)
+    monkeypatch.setattr(frame_module, "_FIRST_ASKED", 10**6)
     all_at_once = modes()
     np.testing.assert_allclose(few.frequencies, all_at_once.frequencies, rtol=1e-10)
     assert _projector_gap(few.shapes, all_at_once.shapes) < 1e-8

@@ -32,8 +32,9 @@ __all__ = ["FrameBridge", "FrameModes", "element_matrices"]
 # shift-invert Lanczos: on the banded frame matrices with 30 wanted modes the dense solve is
 # 10x faster at 80 DOFs and even at 300 (benchmarks/setup_small.py, "eigen-solver").
 _DENSE_LIMIT = 300
-# Modes first asked of ARPACK per structure when n_modes are wanted (more where needed).
-_SPARSE_FIRST = 10
+# Modes first asked of ARPACK, or of dsygvx above 150 DOFs, per bending structure when
+# n_modes are wanted (more where needed).
+_FIRST_ASKED = 10
 _SIGMA = -1.0  # the shift [rad^2/s^2]: just below zero, safe even when a mechanism leaves K singular
 _DSYGVD = scipy.linalg.lapack.dsygvd
 _DSYGVX = scipy.linalg.lapack.dsygvx
@@ -189,23 +190,22 @@ def _yardstick(A):
     return np.outer(r, r)
 
 
-def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
-    """The eigenpairs of one structure (``_eigs``).
+def _shared(dofs, K, M, solved):
+    """The solved structure (an entry of ``solved``) whose modes this dense one takes, with the
+    factor on its lambda and the signs on its shapes; or None.
 
-    A dense one equal to a structure already solved (in ``solved``) up to a factor a on K and
-    b on M (equal spans in series; the axial and torsional, or the two bending, motions of a
-    uniform section) takes its modes, lambda times a / b, where the solved one is well enough
-    conditioned (``_PROPORTIONAL_KAPPA``); else only an identical one (a = b = 1) does.  The vertical bending compares in the lateral
-    sign convention (``_CANON``).  A sparse one is solved on its own: ARPACK's lowest lambda
-    at 640 elements is good to about 1e-6 (the factorised K - sigma M), and a scaled one
-    would differ by that much."""
-    if sp.issparse(K):
-        return _eigs(K, M, n_modes, max_frequency)
+    A structure equal to a solved one up to a factor a on K and b on M (equal spans in series;
+    the axial and torsional, or the two bending, motions of a uniform section) has its modes,
+    lambda times a / b, where the solved one is well enough conditioned
+    (``_PROPORTIONAL_KAPPA``); else only an identical one (a = b = 1) does.  The vertical
+    bending compares in the lateral sign convention (``_CANON``).  Sparse structures are
+    solved each on its own: ARPACK's lowest lambda at 640 elements is good to about 1e-6 (the
+    factorised K - sigma M), and a scaled one would differ by that much."""
     c = _CANON[dofs % 6]
     n = len(dofs)
-    found, mine = None, None
+    mine = None
     for rep in solved:
-        if rep["n"] != n:
+        if rep["sparse"] or rep["n"] != n:
             continue
         if mine is None:  # this structure's side of the comparisons, made once
             mine = {"K": _canonical(K, c), "M": _canonical(M, c), "tK": np.trace(K),
@@ -214,8 +214,8 @@ def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
             rep.update(K=_canonical(rep["K0"], rep["c"]), M=_canonical(rep["M0"], rep["c"]),
                        tK=np.trace(rep["K0"]), tM=np.trace(rep["M0"]))
         if "kappa" not in rep:
-            lam1 = rep["lam"][0] if len(rep["lam"]) else 0.0
             top = np.max(np.diagonal(rep["K0"]) / np.diagonal(rep["M0"]))
+            lam1 = rep["lam"][0]
             rep["kappa"] = top / lam1 if lam1 > 0 and np.isfinite(top) else np.inf
         if rep["kappa"] > _PROPORTIONAL_KAPPA:
             a = b = 1.0
@@ -229,17 +229,16 @@ def _structure_modes(dofs, K, M, solved, n_modes, max_frequency):
                     and bool(np.all(np.abs(mine["K"] - a * rep["K"]) <= kd))
                     and bool(np.all(np.abs(mine["M"] - b * rep["M"]) <= md)))
         if same:
-            found = rep["lam"] * (a / b), (c * rep["c"])[:, None] * rep["vec"]
-            break
-    if found is None:
-        # all the modes (or n_modes), cut at max_frequency after: they serve any a / b
-        found = _eigs(K, M, n_modes, None)
-        solved.append({"n": n, "K0": K, "M0": M, "c": c, "lam": found[0], "vec": found[1]})
-    lam, vec = found
-    if max_frequency is not None:
-        keep = int(np.searchsorted(lam, (2 * np.pi * max_frequency) ** 2, "right"))
-        lam, vec = lam[:keep], vec[:, :keep]
-    return lam, vec
+            return rep, a / b, c * rep["c"]
+    return None
+
+
+def _solve(rep, max_frequency):
+    """``rep``'s lowest ``rep["k"]`` modes (all where k is None) into ``rep``; a sparse one cut
+    at max_frequency (ARPACK asks for more until past it), a dense one whole (its modes may
+    serve a structure with a smaller factor)."""
+    f = max_frequency if rep["sparse"] else None
+    rep["lam"], rep["vec"] = _eigs(rep["K0"], rep["M0"], rep["k"], f)
 
 
 _BLAS = []
@@ -585,34 +584,49 @@ class FrameBridge:
         """The lowest ``n_modes`` modes, or all below ``max_frequency`` [Hz]."""
         if (n_modes is None) == (max_frequency is None):
             raise ValueError("give exactly one of n_modes and max_frequency")
-        structs, lams = [], []
-        solved: list = []  # the structures solved, for _structure_modes
-        sparse = []  # [structure, K, M, modes asked] of the ARPACK ones, for n_modes
+        structs = []  # (dofs, M, the solved structure it takes its modes from, factor, signs)
+        solved: list = []
         with _one_blas_thread():
             for dofs, K, M in self.structures():
-                if sp.issparse(K) and n_modes is not None:
-                    # ARPACK's time grows with the modes asked (2.2 times from 10 to 30): ask
-                    # for a few, then more only where the lowest n_modes of all may need them
-                    k = min(n_modes, _SPARSE_FIRST, K.shape[0] - 2)
-                    sparse.append([len(structs), K, M, k])
-                    lam_c, vec_c = _eigs(K, M, k, None)
-                else:
-                    lam_c, vec_c = _structure_modes(dofs, K, M, solved, n_modes, max_frequency)
-                structs.append((dofs, M, vec_c))
-                lams.append(lam_c)
-            while sparse:
-                union = np.concatenate(lams)
+                found = None if sp.issparse(K) else _shared(dofs, K, M, solved)
+                if found is None:
+                    n = len(dofs)
+                    rep = {"n": n, "K0": K, "M0": M, "c": _CANON[dofs % 6],
+                           "sparse": sp.issparse(K), "k": n_modes}
+                    if n_modes is not None:
+                        # ARPACK's and dsygvx's time grow with the modes asked (ARPACK's 2.2
+                        # times from 10 to 30): a few first, more only where the lowest
+                        # n_modes of all structures may need them.  Not for an axial or
+                        # torsional structure of dsygvx (lambda ~ k^2: many of the lowest;
+                        # there asking twice costs more than asking once), nor for one that
+                        # dsygvd solves whole (up to 150 DOFs)
+                        rep["cap"] = min(n_modes, n - 2 if rep["sparse"] else n)
+                        bending = bool(np.any(dofs % 6 >= 4))
+                        if rep["sparse"] or (bending and n > 150):
+                            rep["k"] = min(_FIRST_ASKED, rep["cap"])
+                    _solve(rep, max_frequency)
+                    solved.append(rep)
+                    found = rep, 1.0, np.ones(n)
+                structs.append((dofs, M, *found))
+            while n_modes is not None:
+                union = np.concatenate([rep["lam"] * f for _, _, rep, f, _ in structs])
                 cut = np.inf if len(union) < n_modes else np.partition(union, n_modes - 1)[
                     n_modes - 1]  # the lowest n_modes can only fall below it
-                more = []
-                for entry in sparse:
-                    i, K, M, k = entry
-                    if k < min(n_modes, K.shape[0] - 2) and not lams[i].max() > cut:
-                        entry[3] = k = min(2 * k, n_modes, K.shape[0] - 2)
-                        lams[i], vec_c = _eigs(K, M, k, None)
-                        structs[i] = (structs[i][0], M, vec_c)
-                        more.append(entry)
-                sparse = more
+                short = {id(rep): rep for _, _, rep, f, _ in structs
+                         if rep["k"] < rep["cap"] and not rep["lam"].max() * f > cut}
+                if not short:
+                    break
+                for rep in short.values():
+                    rep["k"] = min(2 * rep["k"], rep["cap"])
+                    _solve(rep, max_frequency)
+        lams = []
+        for i, (dofs, M, rep, f, signs) in enumerate(structs):
+            lam_c, vec_c = rep["lam"] * f, signs[:, None] * rep["vec"]
+            if max_frequency is not None and not rep["sparse"]:
+                keep = int(np.searchsorted(lam_c, (2 * np.pi * max_frequency) ** 2, "right"))
+                lam_c, vec_c = lam_c[:keep], vec_c[:, :keep]
+            structs[i] = (dofs, M, vec_c)
+            lams.append(lam_c)
         counts = np.array([len(x) for x in lams])
         lam = np.concatenate(lams)
         first = np.cumsum(counts) - counts
