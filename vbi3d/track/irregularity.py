@@ -52,9 +52,9 @@ RAILS = ("z_left", "z_right", "y_left", "y_right")
 _CHUNK = 2_000_000  # max size of one (points x terms) block in the cosine sums
 
 # The tables of Irregularity.sampled() for spectral profiles, by what they depend on: a sweep
-# over speeds samples the same profile for every case.  Each is tens of MB: a few are kept.
+# over speeds samples the same profile for every case.  One set is about 30 MB: one is kept.
 _TABLES: dict = {}
-_TABLES_KEPT = 2
+_TABLES_KEPT = 1
 
 
 # -- component profiles ----------------------------------------------------------------------
