@@ -52,7 +52,7 @@ RAILS = ("z_left", "z_right", "y_left", "y_right")
 _CHUNK = 2_000_000  # max size of one (points x terms) block in the cosine sums
 
 # The tables of Irregularity.sampled() for spectral profiles, by what they depend on: a sweep
-# over speeds samples the same profile for every case.  One set is about 30 MB: one is kept.
+# over speeds samples the same profile for every case.  One set is 34 MB for perf_ref: one is kept.
 _TABLES: dict = {}
 _TABLES_KEPT = 1
 
