@@ -157,6 +157,33 @@ def test_band_lu_solves_like_the_dense_solve(n, kl, ku):
     assert not band_lu(S, n, kl, ku, np.zeros(n, dtype=np.int64))
 
 
+@pytest.mark.parametrize("bw", [0, 1, 2, 3, 7])
+def test_the_track_sweeps_solve_like_lapack(bw):
+    """The two sweeps of the track's step matrix (U^T y = b, U x = y, rows laid out by
+    sweep_rows, permuted) against LAPACK's banded Cholesky solve, to 1e-12 of the solution:
+    bandwidths 0 to 7 (the accumulators' odd and even counts)."""
+    import scipy.linalg
+
+    from vbi3d.solve.track_kernel import _band_solve, sweep_rows
+
+    n = 41
+    rng = np.random.default_rng(bw)
+    ab = np.zeros((bw + 1, n))
+    ab[bw] = 4.0 * bw + 1.0
+    for k in range(1, bw + 1):
+        ab[bw - k, k:] = rng.uniform(-1.0, 1.0, n - k)
+    U = scipy.linalg.cholesky_banded(ab)
+    Ut = np.ascontiguousarray(U.T)
+    perm = rng.permutation(n)
+    b = rng.standard_normal(n)
+    ref = np.empty(n)
+    ref[perm] = scipy.linalg.cho_solve_banded((U, False), b[perm])
+    x = np.empty(n)
+    _band_solve(sweep_rows(Ut), 1.0 / Ut[:, -1], perm.astype(np.int64), b, x,
+                np.zeros(n + 2 * bw))
+    np.testing.assert_allclose(x, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
 def test_a_units_columns_solve_like_the_dense_solve():
     """The small multi-column solve of a unit's Jacobian with its rails free (Gaussian
     elimination with partial pivoting) against numpy's: a weak diagonal, so rows are
