@@ -174,9 +174,14 @@ def _eigs(K, M, n_modes, max_frequency):
     return lam, vec
 
 
+def _near(x, at):
+    """np.isclose(x, at, atol=1e-9) for finite positions, without its checks."""
+    return np.abs(x - at) <= 1e-9 + 1e-5 * np.abs(at)
+
+
 def _canonical(A, c):
     """S A S, S = diag(c) (c = +-1)."""
-    return A * np.outer(c, c) if np.any(c < 0) else A
+    return A * np.outer(c, c) if (c < 0).any() else A
 
 
 def _yardstick(A):
@@ -184,7 +189,7 @@ def _yardstick(A):
     sqrt(A_ii A_jj) bounds the terms that make up A_ij, each element matrix being positive
     semi-definite."""
     d = np.diagonal(A)
-    if not np.all(d > 0):
+    if not (d > 0).all():
         return None
     r = np.sqrt(_MATCH_TOL * d)
     return np.outer(r, r)
@@ -226,8 +231,8 @@ def _shared(dofs, K, M, solved):
                 mine["scale"] = _yardstick(K), _yardstick(M)
             kd, md = mine["scale"]
             same = (kd is not None and md is not None
-                    and bool(np.all(np.abs(mine["K"] - a * rep["K"]) <= kd))
-                    and bool(np.all(np.abs(mine["M"] - b * rep["M"]) <= md)))
+                    and bool((np.abs(mine["K"] - a * rep["K"]) <= kd).all())
+                    and bool((np.abs(mine["M"] - b * rep["M"]) <= md).all()))
         if same:
             return rep, a / b, c * rep["c"]
     return None
@@ -352,11 +357,11 @@ class FrameBridge:
                 f"{len(self.elements)} elements but {len(self.sections)} sections were given"
             )
         lengths = np.diff(self.x[self.elements], axis=1).ravel()
-        if np.any(lengths <= 0):
+        if (lengths <= 0).any():
             raise ValueError("every element must run towards +x with a positive length")
         if self.supports:
             at = np.array([s.x for s in self.supports], dtype=float)
-            on = np.isclose(self.x[:, None], at[None, :], atol=1e-9).any(axis=0)
+            on = _near(self.x[:, None], at[None, :]).any(axis=0)
             if not on.all():
                 s = self.supports[int(np.argmin(on))]
                 raise ValueError(f"support at x = {s.x} m is not at a node")
@@ -474,7 +479,7 @@ class FrameBridge:
             fixed = np.zeros(self.n_dof, dtype=bool)
             springs = np.zeros(self.n_dof)
             for s in self.supports:
-                nodes = np.flatnonzero(np.isclose(self.x, s.x, atol=1e-9))
+                nodes = np.flatnonzero(_near(self.x, s.x))
                 for j, name in enumerate(DOF_NAMES):
                     cond = getattr(s, name)
                     if cond == FIXED:
@@ -601,7 +606,7 @@ class FrameBridge:
                         # there asking twice costs more than asking once), nor for one that
                         # dsygvd solves whole (up to 150 DOFs)
                         rep["cap"] = min(n_modes, n - 2 if rep["sparse"] else n)
-                        bending = bool(np.any(dofs % 6 >= 4))
+                        bending = bool((dofs % 6 >= 4).any())
                         if rep["sparse"] or (bending and n > 150):
                             rep["k"] = min(_FIRST_ASKED, rep["cap"])
                     _solve(rep, max_frequency)
