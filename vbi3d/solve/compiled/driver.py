@@ -50,8 +50,11 @@ def run_compiled(system, history, progress=None, chunk: int = 500):
     redo = {}
     while step < n:
         stop = min(n, step + chunk)
-        code, at, resid = _kernel(step, stop, scheme, modal, inputs, *_packed(arr, law_tol),
-                                  hist)
+        packed = _packed(arr, law_tol)
+        tracks, points, units, row_tables, lanes, _, laws = packed
+        work = structs.scratch(modal, inputs, tracks, points, units, row_tables, lanes, laws,
+                               hist)
+        code, at, resid = _kernel(step, stop, scheme, modal, inputs, *packed, hist, work)
         history.steps_done = at
         if stop_if_bad(system, history, step, at, scales):  # NaN or exploded: stop there
             return "failed", history.message

@@ -58,9 +58,10 @@ def error_estimate(change, theta):
 
 @_njit
 def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tables, lanes,
-            contacts, laws, hist):
+            contacts, laws, hist, work):
     """The steps [start, stop); returns (status code, the step it stopped at, the residual
-    of a step that failed).  The arguments are :mod:`vbi3d.solve.compiled.structs`'s."""
+    of a step that failed).  The arguments are :mod:`vbi3d.solve.compiled.structs`'s; ``work``
+    (:func:`~vbi3d.solve.compiled.structs.scratch`) fresh for each call."""
     # the structures' arrays as locals, under the names the loop and docs/kernel.md use
     c, direct, tol, max_iter = scheme.c, scheme.direct, scheme.tol, scheme.max_iter
     feedback, derivatives = scheme.feedback, scheme.derivatives
@@ -93,68 +94,23 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     dt = c2 / c0
     m = kb.shape[0]
     w = X.shape[1]
-    nP = p_col.shape[0]
-    nW = 4 * nP  # rows: four per point (rows a point does not have stay zero)
     nU = u_tab.shape[0]
-    amax = t_act.shape[2]
-    nmax = KMC.shape[1]
     d = U.shape[1]
-    p_seg = np.full(nP, -1, dtype=np.int64)  # segment of each point at the previous step
-    p_idx = np.zeros((nP, amax), dtype=np.int64)
-    p_n = np.zeros(nP, dtype=np.int64)
-    psi = np.zeros((nP, amax, 4))
-    # row values; entry nW stays zero (the derivative rows of inputs whose rates nothing reads)
-    s0 = np.zeros(nW + Hs.shape[2])  # (the tail: the padded columns of _row_forces read it)
-    ds = np.zeros(nW + Hs.shape[2])
-    s_new = np.zeros(nW)  # (a later pass's rows, before their change is taken)
-    s1 = np.zeros(nW + 1)
-    Prow = np.zeros(nW)
-    au = np.arange(nU)  # units with an input on the bridge (au[:n_au]), then the others
-    on_bridge = np.zeros(nU, np.bool_)
-    bm = np.empty(m)
-    bc = np.empty(m)
-    hist_b = np.empty(m)
-    q1 = np.empty(m)
-    res = np.empty(m)
-    res_prev = np.empty(m)
-    Qf = np.empty(m)
-    rd0 = np.zeros(w)
-    ra0 = np.zeros(w)
-    rall = np.zeros(3 * w)  # [r, r', r''] under every input, one array: see _rail_forces
+    p_seg, p_idx, p_n, psi = work.p_seg, work.p_idx, work.p_n, work.psi
+    s0, ds, s_new, s1, Prow = work.s0, work.ds, work.s_new, work.s1, work.Prow
+    au, on_bridge = work.au, work.on_bridge
+    bm, bc, hist_b, q1, res, res_prev, Qf = (work.bm, work.bc, work.hist_b, work.q1, work.res,
+                                             work.res_prev, work.Qf)
+    rd0, ra0, rall, xb, Ph = work.rd0, work.ra0, work.rall, work.xb, work.Ph
     r = rall[:w]
     rd = rall[w:2 * w]
     ra = rall[2 * w:]
-    xb = np.zeros(Hx.shape[2])  # one unit's rail state (zeros: the padding is read)
-    Ph = np.empty(w)
-    hu = np.empty(d)
-    vm = np.empty(d)
-    vc = np.empty(d)
-    z = np.zeros(2 * nmax)  # one unit's [vm, vc] (zeros: the padding is read)
-    n_lanes = max(g_units.shape[0], 1)  # the lane groups' scratch (zeros: padding is read)
-    zbuf = np.zeros(2 * nmax * n_lanes)
-    hbuf = np.zeros(nmax * n_lanes)
-    xbuf = np.zeros(Sx.shape[2] * n_lanes)
-    ubuf = np.zeros(nmax * n_lanes)
-    A = np.empty((m, m))
-    G = np.empty((w, m))
-    Psi = np.empty((w, m))
-    R1 = np.empty((w, m))
-    R2 = np.empty((w, m))
-    rhs = np.empty(m)
-    p0 = np.empty(w)
-    changes = np.zeros(2)
-    # the nonlinear contacts' scratch (solve_unit) and observations
-    ncw = l_D.shape[2]
-    now = l_Jo.shape[1]
-    obs0 = np.zeros(now)
-    l_dc = np.zeros(ncw)
-    l_c = np.zeros(ncw)  # (a unit's corrections, contiguous: solve_unit's one signature)
-    l_obs = np.zeros(now)
-    l_phi = np.zeros(ncw)
-    l_Jphi = np.zeros((ncw, N_OBS))
-    l_A = np.zeros((ncw, ncw))
-    l_R = np.zeros(ncw)
-    l_work = np.zeros(18)
+    hu, vm, vc, z = work.hu, work.vm, work.vc, work.z
+    zbuf, hbuf, xbuf, ubuf = work.zbuf, work.hbuf, work.xbuf, work.ubuf
+    A, G, Psi, R1, R2, rhs, p0 = work.A, work.G, work.Psi, work.R1, work.R2, work.rhs, work.p0
+    changes = work.changes
+    obs0, l_dc, l_c, l_obs, l_phi = work.obs0, work.l_dc, work.l_c, work.l_obs, work.l_phi
+    l_Jphi, l_A, l_R, l_work = work.l_Jphi, work.l_A, work.l_R, work.l_work
 
     for step in range(start, stop):
         # the step's rows of the history are its working arrays (a step redone after a
@@ -233,9 +189,11 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
             converged = False
             resid = np.inf
             if direct:
-                Psi[:, :] = 0.0
-                R1[:, :] = 0.0
-                R2[:, :] = 0.0
+                for i in range(w):  # (loops, not slices: a slice's checks compile for seconds)
+                    for j in range(m):
+                        Psi[i, j] = 0.0
+                        R1[i, j] = 0.0
+                        R2[i, j] = 0.0
                 for i in range(w):  # (direct coupling: every input has its derivative rows)
                     p, k = in_row[i] >> 2, in_row[i] & 3
                     pd, kd = in_drow[i] >> 2, in_drow[i] & 3
@@ -247,7 +205,9 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                         Psi[i, j] = ps
                         R1[i, j] = c1 * ps + vx * dp
                         R2[i, j] = c0 * ps + 2.0 * c1 * vx * dp + vx * vx * ddp
-                G[:, :] = 0.0
+                for i in range(w):
+                    for j in range(m):
+                        G[i, j] = 0.0
                 for i in range(w):
                     p0[i] = Ph[i]
                 for e in range(nU):
@@ -274,7 +234,8 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                         A[j, k] = -acc
                     A[j, j] += kb[j]
                 _solve_in_place(A, rhs, m, np.int64(0))
-                q1[:] = rhs
+                for j in range(m):
+                    q1[j] = rhs[j]
                 iters = 1
                 converged = True
             omega_r = 1.0
@@ -444,7 +405,8 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 flip = (gap < 0.0 and force > 0.0) if c_open[cc] else force < 0.0
                 if flip:
                     if not changed:  # (want_open: the contact set wanted, written on a change)
-                        want_open[:] = c_open
+                        for a in range(want_open.shape[0]):
+                            want_open[a] = c_open[a]
                         changed = True
                     want_open[cc] = 1 - c_open[cc]
                 if c_open[cc]:  # (the row starts all False)

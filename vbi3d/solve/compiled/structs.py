@@ -155,3 +155,88 @@ class History(NamedTuple):
     LIFT: np.ndarray  # (n, w) contact open
     GAP: np.ndarray  # (n, w) gap delta at the contact's input [m]
     want_open: np.ndarray  # (nC,) the contact set wanted, written when a contact flips
+
+
+class Scratch(NamedTuple):
+    """The loop's working arrays, made for each call by :func:`scratch` (numba compiles each
+    kind, shape and type of allocation the loop would make itself, with the messages of its
+    checks: a sixth of the loop's compile time).  Zeros unless said; the tails and padding the
+    comments name must stay zero."""
+
+    p_seg: np.ndarray  # (nP,) int64 the point's segment at the previous step (-1: none yet)
+    p_idx: np.ndarray  # (nP, amax) int64 the point's active modes
+    p_n: np.ndarray  # (nP,) int64 how many
+    psi: np.ndarray  # (nP, amax, 4) their shape values on the point's rows
+    s0: np.ndarray  # (nW + sw,) row values (entry nW and the tail stay zero)
+    ds: np.ndarray  # (nW + sw,) their change (the tail: _row_forces' padded columns)
+    s_new: np.ndarray  # (nW,) a later pass's rows, before their change is taken
+    s1: np.ndarray  # (nW + 1,)
+    Prow: np.ndarray  # (nW,) forces per row
+    au: np.ndarray  # (nU,) int64 the units with an input on the bridge first, then the others
+    on_bridge: np.ndarray  # (nU,) bool
+    bm: np.ndarray  # (m,)
+    bc: np.ndarray  # (m,)
+    hist_b: np.ndarray  # (m,)
+    q1: np.ndarray  # (m,)
+    res: np.ndarray  # (m,)
+    res_prev: np.ndarray  # (m,)
+    Qf: np.ndarray  # (m,)
+    rd0: np.ndarray  # (w,)
+    ra0: np.ndarray  # (w,)
+    rall: np.ndarray  # (3 w,) [r, r', r''] under every input
+    xb: np.ndarray  # (sx,) one unit's rail state (its padding is read)
+    Ph: np.ndarray  # (w,)
+    hu: np.ndarray  # (d,)
+    vm: np.ndarray  # (d,)
+    vc: np.ndarray  # (d,)
+    z: np.ndarray  # (2 nmax,) one unit's [vm, vc] (its padding is read)
+    zbuf: np.ndarray  # (2 nmax lanes,) the lane groups' (padding read)
+    hbuf: np.ndarray  # (nmax lanes,)
+    xbuf: np.ndarray  # (sx lanes,)
+    ubuf: np.ndarray  # (nmax lanes,)
+    A: np.ndarray  # (m, m) direct coupling
+    G: np.ndarray  # (w, m)
+    Psi: np.ndarray  # (w, m)
+    R1: np.ndarray  # (w, m)
+    R2: np.ndarray  # (w, m)
+    rhs: np.ndarray  # (m,)
+    p0: np.ndarray  # (w,)
+    changes: np.ndarray  # (2,) the last contraction ratio and change
+    obs0: np.ndarray  # (5 wm,) a unit's observations (the nonlinear contacts)
+    l_dc: np.ndarray  # (3 wm,) Newton's correction
+    l_c: np.ndarray  # (3 wm,) a unit's corrections, contiguous
+    l_obs: np.ndarray  # (5 wm,)
+    l_phi: np.ndarray  # (3 wm,)
+    l_Jphi: np.ndarray  # (3 wm, N_OBS)
+    l_A: np.ndarray  # (3 wm, 3 wm)
+    l_R: np.ndarray  # (3 wm,)
+    l_work: np.ndarray  # (18,)
+
+
+def scratch(bridge: Bridge, inputs: Inputs, tracks: Tracks, points: Points, units: Units,
+            row_tables: RowTables, lanes: Lanes, laws: Laws, hist: History) -> Scratch:
+    """Fresh working arrays for a call of the loop on these structures."""
+    from vbi3d.solve.contact_law import N_OBS
+
+    m, w = bridge.kb.shape[0], inputs.X.shape[1]
+    nP = points.p_col.shape[0]
+    nW = 4 * nP
+    nU = units.u_tab.shape[0]
+    amax = tracks.t_act.shape[2]
+    sw = row_tables.Hs.shape[2]
+    nmax = units.KMC.shape[1]
+    d = hist.U.shape[1]
+    sx = units.Hx.shape[2]
+    lanes_n = max(lanes.g_units.shape[0], 1)
+    ncw, now = laws.l_D.shape[2], laws.l_Jo.shape[1]
+    z = np.zeros
+    return Scratch(
+        np.full(nP, -1, dtype=np.int64), z((nP, amax), dtype=np.int64), z(nP, dtype=np.int64),
+        z((nP, amax, 4)), z(nW + sw), z(nW + sw), z(nW), z(nW + 1), z(nW),
+        np.arange(nU, dtype=np.int64), z(nU, dtype=np.bool_),
+        z(m), z(m), z(m), z(m), z(m), z(m), z(m), z(w), z(w), z(3 * w), z(sx), z(w),
+        z(d), z(d), z(d), z(2 * nmax), z(2 * nmax * lanes_n), z(nmax * lanes_n),
+        z(units.Sx.shape[2] * lanes_n), z(nmax * lanes_n),
+        z((m, m)), z((w, m)), z((w, m)), z((w, m)), z((w, m)), z(m), z(w), z(2),
+        z(now), z(ncw), z(ncw), z(now), z(ncw), z((ncw, N_OBS)), z((ncw, ncw)), z(ncw),
+        z(18))
