@@ -18,6 +18,7 @@ worker), fastest of three.
 
     python benchmarks/study.py [--workers 2] [--only speeds seeds split] [--no-dask]
                                [--speeds 200:350:2.5] [--seeds 20] [--folder DIR]
+                               [--contact-model nonlinear|linear]
 
 The last line is one JSON object with every figure.
 """
@@ -39,11 +40,14 @@ import perf_ref  # noqa: E402  (the reference problem's scenario)
 SEED_SPEEDS = [200.0, 250.0, 300.0, 325.0, 350.0]
 
 
-def study_scenario(folder: Path, cars: int = 20) -> dict:
-    """perf_ref's scenario with its train of ``cars`` identical cars as a train file."""
+def study_scenario(folder: Path, cars: int = 20, contact_model: str = "nonlinear") -> dict:
+    """perf_ref's scenario with its train of ``cars`` identical cars as a train file, on the
+    model's default (nonlinear) wheel-rail contact or the one linearised at the static load."""
     train = folder / "perf_ref_train.toml"
-    train.write_text(f'name = "{cars} x ktx-power-car"\n'
-                     + '\n[[units]]\nvehicle = "ktx-power-car"\n' * cars)
+    unit = '\n[[units]]\nvehicle = "ktx-power-car"\n'
+    if contact_model != "nonlinear":
+        unit += f'[units.parameters]\ncontact_model = "{contact_model}"\n'
+    train.write_text(f'name = "{cars} x ktx-power-car"\n' + unit * cars)
     data = perf_ref.scenario(cars, 100)
     data["train"][0].pop("parameters", None)  # creep: the model's default lateral contact
     data["train"][0]["model"] = str(train)
@@ -112,6 +116,9 @@ def main() -> None:
     ap.add_argument("--only", nargs="+", choices=("speeds", "seeds", "split"),
                     default=["speeds", "seeds", "split"])
     ap.add_argument("--no-dask", action="store_true", help="local workers only")
+    ap.add_argument("--contact-model", choices=("nonlinear", "linear"), default="nonlinear",
+                    help="the wheels' contact (default nonlinear, the model default; linear: "
+                         "linearised at the static load)")
     ap.add_argument("--folder", help="keep the study folders here (default: a temporary one)")
     args = ap.parse_args()
 
@@ -128,11 +135,11 @@ def main() -> None:
         else:
             cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
                                    processes=True, dashboard_address=None)
-    report: dict = {"workers": args.workers}
+    report: dict = {"workers": args.workers, "contact_model": args.contact_model}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(args.folder or tmp)
         root.mkdir(parents=True, exist_ok=True)
-        data = study_scenario(root)
+        data = study_scenario(root, contact_model=args.contact_model)
         studies = {"speeds": (speeds, None), "seeds": (SEED_SPEEDS, range(1, args.seeds + 1))}
         for name in ("speeds", "seeds"):
             if name not in args.only:
