@@ -41,6 +41,8 @@ margins), not the train's: with a short train on a long viaduct they dominate a 
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
@@ -271,6 +273,159 @@ def inverse_band(Ut, width):
                     s -= u * Z[j, k - j]
             Z[i, j - i] = s / d
     return Z
+
+
+class TrackScratch(NamedTuple):
+    """The track loop's working arrays, made for each call by :func:`track_scratch` (numba
+    compiles each kind, shape and type of allocation the loop would make itself, with the
+    messages of its checks).  Names and shapes as the loop reads them."""
+
+    bm: np.ndarray
+    bc: np.ndarray
+    rhs: np.ndarray
+    tmp: np.ndarray
+    yp: np.ndarray
+    wp: np.ndarray
+    z1: np.ndarray
+    g: np.ndarray
+    yq: np.ndarray
+    idx: np.ndarray
+    vals: np.ndarray
+    el: np.ndarray
+    direct: np.ndarray
+    n_act: np.ndarray
+    act: np.ndarray
+    U: np.ndarray
+    D: np.ndarray
+    V: np.ndarray
+    v_lo: np.ndarray
+    v_hi: np.ndarray
+    used: np.ndarray
+    union: np.ndarray
+    By: np.ndarray
+    Byp: np.ndarray
+    rb: np.ndarray
+    r0: np.ndarray
+    rd0: np.ndarray
+    ra0: np.ndarray
+    p0: np.ndarray
+    Gc: np.ndarray
+    E: np.ndarray
+    d_lo: np.ndarray
+    d_hi: np.ndarray
+    u_lo: np.ndarray
+    u_hi: np.ndarray
+    rc: np.ndarray
+    f: np.ndarray
+    tq: np.ndarray
+    Tz: np.ndarray
+    P: np.ndarray
+    r_t: np.ndarray
+    rd_t: np.ndarray
+    ra_t: np.ndarray
+    vm: np.ndarray
+    vc: np.ndarray
+    hu: np.ndarray
+    u1: np.ndarray
+    ud1: np.ndarray
+    ua1: np.ndarray
+    tf: np.ndarray
+    hul: np.ndarray
+    piv: np.ndarray
+    bpiv: np.ndarray
+    p0l: np.ndarray
+    jac_done: np.ndarray
+    l_rl: np.ndarray
+    l_rdl: np.ndarray
+    l_u1: np.ndarray
+    l_ud1: np.ndarray
+    l_obs0: np.ndarray
+    l_obs: np.ndarray
+    l_dc: np.ndarray
+    l_phi: np.ndarray
+    l_R: np.ndarray
+    l_Jphi: np.ndarray
+    l_A: np.ndarray
+    l_work: np.ndarray
+
+
+def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
+    """Fresh (zero) working arrays of :func:`_kernel`: nt track DOFs, m modes, w rail inputs,
+    nd vehicle DOFs, n_units units; the other arguments as the loop's."""
+    nz = nt + m
+    bm = np.zeros(nz)
+    bc = np.zeros(nz)
+    rhs = np.zeros(nz)
+    tmp = np.zeros(nz)
+    yp = np.zeros(nt)
+    wp = np.zeros(nt + LR.shape[1])  # (_band_solve's rows, between bw zeros on each side)
+    z1 = np.zeros(nz)
+    g = np.zeros(m)
+    yq = np.zeros(m)
+    idx = np.zeros((w, 4), dtype=np.int64)
+    vals = np.zeros((3, w, 4))
+    el = np.zeros(w, dtype=np.int64)
+    direct = np.zeros((3, w, m))
+    n_act = np.zeros(w, dtype=np.int64)
+    act = np.zeros((w, m), dtype=np.int64)
+    U = np.zeros((3, w, m))
+    D = np.zeros((3 * w, w))
+    V = np.zeros((m, w))
+    v_lo = np.zeros(m, dtype=np.int64)
+    v_hi = np.zeros(m, dtype=np.int64)
+    used = np.zeros(m, dtype=np.int64)
+    union = np.zeros(m, dtype=np.int64)
+    By = np.zeros(3 * w)
+    Byp = np.zeros(3 * w)
+    rb = np.zeros(w)
+    r0 = np.zeros(w)
+    rd0 = np.zeros(w)
+    ra0 = np.zeros(w)
+    p0 = np.zeros(w)
+    Gc = np.zeros((w, 3 * w))
+    E = np.zeros((w, w))
+    d_lo = np.zeros(3 * w, dtype=np.int64)
+    d_hi = np.zeros(3 * w, dtype=np.int64)
+    u_lo = np.zeros(n_units, dtype=np.int64)
+    u_hi = np.zeros(n_units, dtype=np.int64)
+    rc = np.zeros(w)
+    f = np.zeros(w)
+    tq = np.zeros(m)
+    Tz = np.zeros((3, w))
+    P = np.zeros(w)
+    r_t = np.zeros(w)
+    rd_t = np.zeros(w)
+    ra_t = np.zeros(w)
+    vm = np.zeros(nd)
+    vc = np.zeros(nd)
+    hu = np.zeros(nd)
+    u1 = np.zeros(nd)
+    ud1 = np.zeros(nd)
+    ua1 = np.zeros(nd)
+    nfm = Kinv.shape[1]
+    tf = np.zeros(nfm)
+    # the nonlinear contacts (track_law): linear step's loads and scratch of the law
+    hul = np.zeros(nd)
+    piv = np.zeros(w, dtype=F_INT)
+    bpiv = np.zeros(w, dtype=np.int64)
+    p0l = np.zeros(w)
+    jac_done = np.zeros(n_units, dtype=np.int64)
+    nrm = l_E.shape[1]
+    ncm = l_E.shape[2]
+    nom = l_Jo.shape[1]
+    l_rl, l_rdl = np.zeros(nrm), np.zeros(nrm)
+    l_u1, l_ud1 = np.zeros(nfm), np.zeros(nfm)
+    l_obs0, l_obs = np.zeros(nom), np.zeros(nom)
+    l_dc, l_phi, l_R = np.zeros(ncm), np.zeros(ncm), np.zeros(ncm)
+    l_Jphi = np.zeros((ncm, N_OBS))
+    l_A = np.zeros((ncm, ncm))
+    l_work = np.zeros(18)
+    return TrackScratch(
+        bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
+        v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, u_lo, u_hi, rc, f,
+        tq, Tz, P, r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l,
+        jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A,
+        l_work)
 
 
 # -- the step loop -----------------------------------------------------------------------
@@ -509,79 +664,17 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
             l_blk, l_nb, l_scale,
             LC, l_Jt,
             z, zd, za, u, ud, ua,
-            hq, hqd, hqa, hu_out, hua, hP, hit, hlift, hgap, hrail):
+            hq, hqd, hqa, hu_out, hua, hP, hit, hlift, hgap, hrail, work):
     c0, c1, c2, c3, c4, c5 = c[0], c[1], c[2], c[3], c[4], c[5]
     nz = nt + m
     w = len(in_line)
     nd = len(u)
     n_units = len(u_nf)
-    bm = np.empty(nz)
-    bc = np.empty(nz)
-    rhs = np.empty(nz)
-    tmp = np.empty(nz)
-    yp = np.empty(nt)
-    wp = np.zeros(nt + LR.shape[1])  # (_band_solve's rows, between bw zeros on each side)
-    z1 = np.empty(nz)
-    g = np.empty(m)
-    yq = np.empty(m)
-    idx = np.zeros((w, 4), dtype=np.int64)
-    vals = np.zeros((3, w, 4))
-    el = np.zeros(w, dtype=np.int64)
-    direct = np.zeros((3, w, m))
-    n_act = np.zeros(w, dtype=np.int64)
-    act = np.zeros((w, m), dtype=np.int64)
-    U = np.zeros((3, w, m))
-    D = np.zeros((3 * w, w))
-    V = np.zeros((m, w))
-    v_lo = np.zeros(m, dtype=np.int64)
-    v_hi = np.zeros(m, dtype=np.int64)
-    used = np.zeros(m, dtype=np.int64)
-    union = np.zeros(m, dtype=np.int64)
-    By = np.empty(3 * w)
-    Byp = np.empty(3 * w)
-    rb = np.empty(w)
-    r0 = np.empty(w)
-    rd0 = np.empty(w)
-    ra0 = np.empty(w)
-    p0 = np.empty(w)
-    Gc = np.zeros((w, 3 * w))
-    E = np.empty((w, w))
-    d_lo = np.empty(3 * w, dtype=np.int64)
-    d_hi = np.empty(3 * w, dtype=np.int64)
-    u_lo = np.empty(n_units, dtype=np.int64)
-    u_hi = np.empty(n_units, dtype=np.int64)
-    rc = np.empty(w)
-    f = np.empty(w)
-    tq = np.empty(m)
-    Tz = np.empty((3, w))
-    P = np.empty(w)
-    r_t = np.empty(w)
-    rd_t = np.empty(w)
-    ra_t = np.empty(w)
-    vm = np.empty(nd)
-    vc = np.empty(nd)
-    hu = np.zeros(nd)
-    u1 = np.empty(nd)
-    ud1 = np.empty(nd)
-    ua1 = np.empty(nd)
-    nfm = Kinv.shape[1]
-    tf = np.empty(nfm)
-    # the nonlinear contacts (track_law): linear step's loads and scratch of the law
-    hul = np.empty(nd)
-    piv = np.empty(w, dtype=F_INT)
-    bpiv = np.empty(w, dtype=np.int64)
-    p0l = np.empty(w)
-    jac_done = np.zeros(n_units, dtype=np.int64)
-    nrm = l_E.shape[1]
-    ncm = l_E.shape[2]
-    nom = l_Jo.shape[1]
-    l_rl, l_rdl = np.empty(nrm), np.empty(nrm)
-    l_u1, l_ud1 = np.empty(nfm), np.empty(nfm)
-    l_obs0, l_obs = np.empty(nom), np.empty(nom)
-    l_dc, l_phi, l_R = np.empty(ncm), np.empty(ncm), np.empty(ncm)
-    l_Jphi = np.empty((ncm, N_OBS))
-    l_A = np.empty((ncm, ncm))
-    l_work = np.empty(18)
+    # the working arrays (track_scratch)
+    (bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo, v_hi,
+     used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, u_lo, u_hi, rc, f, tq, Tz, P,
+     r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
+     l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work) = work
     for step in range(start, stop):
         x = x_all[step]
         # -- rows of the inputs at their new positions
@@ -1206,6 +1299,8 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
     scales = mode_scales(system.bridge)
     while step < n:
         stop = min(n, step + chunk)
+        work = track_scratch(nt, m, len(arr["in_line"]), len(u), len(arr["u_nf"]), arr["LR"],
+                             arr["Kinv"], arr["l_E"], arr["l_Jo"])
         code, at = _kernel(
             step, stop, c, nt, m, *arr["mz"], *arr["cz"], arr["LR"], arr["inv_d"],
             arr["perm"], arr["iperm"], arr["Zb"], *arr["aq"], arr["Sinv"], arr["W"],
@@ -1223,7 +1318,7 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
             arr["l_blk"], arr["l_nb"], arr["l_scale"],
             arr["LC"], arr["l_Jt"],
             z, zd, za, u, ud, ua,
-            h.q, h.qd, h.qa, h.u, h.ua, h.P, h.iterations, h.lifted, h.gap, h.rail)
+            h.q, h.qd, h.qa, h.u, h.ua, h.P, h.iterations, h.lifted, h.gap, h.rail, work)
         if stop_if_bad(system, h, step, stop if code == FINISHED else at, scales):
             return h  # NaN or exploded: stopped at the first bad step
         if code == SINGULAR:
