@@ -586,7 +586,11 @@ class FrameBridge:
             yield free[idx], Ki, Mi
 
     def modes(self, n_modes: int | None = None, max_frequency: float | None = None) -> FrameModes:
-        """The lowest ``n_modes`` modes, or all below ``max_frequency`` [Hz]."""
+        """The lowest ``n_modes`` modes, or all below ``max_frequency`` [Hz].
+
+        Each structure (:meth:`structures`) is solved on its own, or takes the modes of one
+        solved that it equals up to a factor on K and on M (:func:`_shared`); the lowest
+        ``n_modes`` of all of them are kept."""
         if (n_modes is None) == (max_frequency is None):
             raise ValueError("give exactly one of n_modes and max_frequency")
         structs = []  # (dofs, M, the solved structure it takes its modes from, factor, signs)
