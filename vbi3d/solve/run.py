@@ -68,7 +68,7 @@ class _Progress:
         self.compiling = kernel.AVAILABLE and not kernel.compiled_ready()
         if self.compiling:
             print("vbi3d: compiling the time-step loop (once after an install or upgrade, "
-                  f"20-50 s; cached in {kernel.cache_dir()})...", file=sys.stderr, flush=True)
+                  f"15-40 s; cached in {kernel.cache_dir()})...", file=sys.stderr, flush=True)
 
     def __call__(self, step: int) -> None:
         if self.bar is None:
