@@ -175,6 +175,7 @@ def _par(*, G=G_HERTZ, mu=0.36, kf=1.5e7):
     p[law.PAR_KF] = kf
     p[law.PAR_CLEARANCE] = 5e-3
     p[law.PAR_ANGLE] = math.radians(70.0)
+    law.flange_constants(p)
     return p
 
 

@@ -27,7 +27,8 @@ Signatures
     out[9] the side s = +1/-1 of the flange in contact (0: none).
 ``wheel_law(obs, par, tread, c, J, work)``
     The correction of one wheel.  ``obs`` (:data:`N_OBS`): the wheel's observations
-    (:data:`OBS_GAP_Z` ...), ``par`` (:data:`N_PAR`): its constants (:data:`PAR_KZ` ...),
+    (:data:`OBS_GAP_Z` ...), ``par`` (:data:`N_PAR`): its constants (:data:`PAR_KZ` ...;
+    :func:`flange_constants` fills the derived :data:`PAR_COT`),
     ``tread`` True while its tread contact is closed.  Writes ``c`` (:data:`N_CORR`, the
     correction forces on the wheel along its vertical, lateral and longitudinal contact rows)
     and ``J`` (N_CORR x N_OBS, dc/dobs); ``work`` is scratch of 18 floats.
@@ -76,9 +77,8 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
-__all__ = ["hertz", "she_scale", "saturate", "flange", "wheel_law", "solve_unit",
-           "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR",
-           "N_CORR"]
+__all__ = ["hertz", "she_scale", "saturate", "flange", "flange_constants", "wheel_law",
+           "solve_unit", "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR", "N_CORR"]
 
 # observations of one wheel (rows of the vehicle state)
 OBS_GAP_Z, OBS_RATE_Z, OBS_GAP_Y, OBS_FX, OBS_FY = 0, 1, 2, 3, 4
@@ -91,7 +91,8 @@ PAR_MU = 3  # friction coefficient [-]; 0: no saturation, no flange friction
 PAR_KF = 4  # flange lateral stiffness [N/m]; 0: no flange
 PAR_CLEARANCE = 5  # flangeway clearance [m]
 PAR_ANGLE = 6  # flange angle beta [rad]
-N_PAR = 7
+PAR_COT = 7  # 1 / tan beta (flange_constants: the law's test of flange contact needs no tan)
+N_PAR = 8
 # corrections of one wheel: forces on the wheel along its contact rows
 CORR_Z, CORR_Y, CORR_X = 0, 1, 2
 N_CORR = 3
@@ -153,33 +154,42 @@ def saturate(fx, fy, limit, out):
 
 
 @_jit
-def _flange_at(gap_y, gap_z, clearance, angle, k, out, k0):
+def _flange_at(gap_y, gap_z, clearance, angle, cot, k, out, k0):
+    # cot = 1 / tan(angle), given: most calls find the flange off its rail, and tan was a
+    # sixth of a wheel's law
     for j in range(10):
         out[k0 + j] = 0.0
     if k <= 0.0:
         return
     s = 1.0 if gap_y >= 0.0 else -1.0
-    tb = math.tan(angle)
-    e = s * gap_y - clearance - gap_z / tb
+    e = s * gap_y - clearance - gap_z * cot
     if e <= 0.0:
         return
     sb = math.sin(angle)
     out[k0] = -s * k * e
-    out[k0 + 1] = k * e / tb
+    out[k0 + 1] = k * e * cot
     # de/d(gap_y, gap_z) = (s, -1/tan beta)
     out[k0 + 2] = -k
-    out[k0 + 3] = s * k / tb
-    out[k0 + 4] = s * k / tb
-    out[k0 + 5] = -k / (tb * tb)
+    out[k0 + 3] = s * k * cot
+    out[k0 + 4] = s * k * cot
+    out[k0 + 5] = -k * cot * cot
     out[k0 + 6] = k * e / sb
     out[k0 + 7] = s * k / sb
-    out[k0 + 8] = -k / (tb * sb)
+    out[k0 + 8] = -k * cot / sb
     out[k0 + 9] = s
 
 
 @_jit
 def flange(gap_y, gap_z, clearance, angle, k, out):
-    _flange_at(gap_y, gap_z, clearance, angle, k, out, 0)
+    _flange_at(gap_y, gap_z, clearance, angle, 1.0 / math.tan(angle), k, out, 0)
+
+
+def flange_constants(par) -> None:
+    """Fill the derived constants of every row of ``par`` (n, N_PAR) from the others:
+    PAR_COT = 1 / tan PAR_ANGLE (0 where the angle is not positive: no flange)."""
+    angle = par[..., PAR_ANGLE]
+    safe = np.where(angle > 0.0, angle, 1.0)
+    par[..., PAR_COT] = np.where(angle > 0.0, 1.0 / np.tan(safe), 0.0)
 
 
 @_jit
@@ -224,7 +234,7 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
     kf = par[i, PAR_KF]
     if kf > 0.0:
         beta = par[i, PAR_ANGLE]
-        _flange_at(gy, gz, par[i, PAR_CLEARANCE], beta, kf, work, 8)  # work[8:18]
+        _flange_at(gy, gz, par[i, PAR_CLEARANCE], beta, par[i, PAR_COT], kf, work, 8)  # [8:18]
         s = work[17]
         if s != 0.0:
             c[co + CORR_Y] += work[8]

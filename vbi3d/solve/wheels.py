@@ -156,6 +156,7 @@ def _build(model):
         par[i, law.PAR_KF] = cy.flange_k
         par[i, law.PAR_CLEARANCE] = cy.flange_clearance
         par[i, law.PAR_ANGLE] = cy.flange_angle
+    law.flange_constants(par)
     static = np.abs(model.static_rail_forces()) if model.n_dofs else np.zeros(1)
     return WheelLaws(nw, np.array([j for j, _ in wheels], dtype=np.int64), W, Ou, Ov, par,
                      max(float(static.max(initial=0.0)), 1e3))

@@ -132,7 +132,7 @@ class Laws(NamedTuple):
     l_oc: np.ndarray  # (nT, 5 wm, ow) observation rows, sparse: columns of [u_f, r]
     l_ou: np.ndarray  # (nT, 5 wm, ow) their weights over [u_f, r]
     l_ov: np.ndarray  # (nT, 5 wm, ow) and over [u_f', r']
-    l_par: np.ndarray  # (nT, wm, 7) the wheels' constants
+    l_par: np.ndarray  # (nT, wm, 8) the wheels' constants
     l_tread: np.ndarray  # (nT, wm) tread contact closed
     l_blk: np.ndarray  # (nT, wm + 1) the groups of wheels Newton solves together
     l_nb: np.ndarray  # (nT,) how many groups
