@@ -2,7 +2,8 @@
 
 The reference loop in ``engine.py`` is the readable statement of the algorithm; this module is
 its fast twin, and the tests hold the two to the same answers.  Everything the loop needs is
-packed once into flat, padded arrays (:func:`pack`); the loop itself allocates nothing per step.
+packed once into flat, padded arrays (:func:`pack`), its working arrays are made in Python for
+each call (:func:`~vbi3d.solve.compiled.structs.scratch`), and the loop allocates nothing.
 
 What keeps a step cheap:
 
