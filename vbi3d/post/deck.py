@@ -376,15 +376,10 @@ def _lm71_static(deck: Deck, effect: np.ndarray, loaded, xl: np.ndarray, h: floa
     import hashlib
 
     effect = np.ascontiguousarray(effect, float)
-    key = (_deck_key(deck), loaded.name, effect.shape,
-           hashlib.sha1(effect.tobytes()).hexdigest(), float(xl[0]), float(xl[-1]), len(xl),
-           float(h), tuple(float(s) for s in signs))
-    hit = _STATIC.get(key)
-    if hit is None:
-        if len(_STATIC) > 512:
-            _STATIC.clear()
-        hit = _STATIC[key] = lm71_extreme(_influence(deck, effect, loaded, xl), h, signs=signs)
-    return tuple(np.array(a, copy=True) for a in hit)
+    key = (loaded.name, effect.shape, hashlib.sha1(effect.tobytes()).hexdigest(),
+           float(xl[0]), float(xl[-1]), len(xl), float(h), tuple(float(s) for s in signs))
+    return _kept(deck, key, lambda: lm71_extreme(_influence(deck, effect, loaded, xl), h,
+                                                 signs=signs))
 
 
 def _phi(deck: Deck, maintenance: str, members=None) -> tuple[float, str]:
@@ -435,36 +430,33 @@ def lm71_twist(result, deck: Deck, *, speed_kmh: float | None = None, gauge: flo
 
 def _kept(deck: Deck, key: tuple, compute):
     """compute() of a static case on the deck, kept with the static cases under the deck's
-    content and ``key`` for the next call (a tuple of arrays, returned as copies)."""
+    content and ``key`` for the next call: a tuple, its arrays returned as copies."""
     key = (_deck_key(deck), *key)
     hit = _STATIC.get(key)
     if hit is None:
         if len(_STATIC) > 512:
             _STATIC.clear()
         hit = _STATIC[key] = tuple(compute())
-    return tuple(np.array(a, copy=True) for a in hit)
+    return tuple(np.array(a, copy=True) if isinstance(a, np.ndarray) else a for a in hit)
 
 
 def _lm71_deflection(deck: Deck, m, h: float, step: float):
     """Largest downward rail deflection of member m under unfactored LM71 on its own track
     (track, x, value [m]); kept with the static cases (the same for the vertical deflection
     and the comfort deflection, and for every case on one bridge)."""
-    key = (_deck_key(deck), "deflection", float(m.x0), float(m.x1), float(h), float(step))
-    hit = _STATIC.get(key)
-    if hit is not None:
-        return hit
-    xl = _load_grid(deck, h)
-    x = _member_points(m, step)
-    best = None
-    for tr in deck.tracks.values():
-        v, _, _ = _lm71_static(deck, -tr.shapes(x, "z"), tr, xl, h, signs=(1.0,))
-        j = int(np.argmax(v))
-        if best is None or v[j] > best[2]:
-            best = (tr.name, float(x[j]), float(v[j]))
-    if len(_STATIC) > 512:
-        _STATIC.clear()
-    _STATIC[key] = best
-    return best
+    def compute():
+        xl = _load_grid(deck, h)
+        x = _member_points(m, step)
+        best = None
+        for tr in deck.tracks.values():
+            v, _, _ = _lm71_static(deck, -tr.shapes(x, "z"), tr, xl, h, signs=(1.0,))
+            j = int(np.argmax(v))
+            if best is None or v[j] > best[2]:
+                best = (tr.name, float(x[j]), float(v[j]))
+        return best
+
+    return _kept(deck, ("deflection", float(m.x0), float(m.x1), float(h), float(step)),
+                 compute)
 
 
 def vertical_deflection(result, deck: Deck, *, alpha: float = 1.0,
@@ -621,16 +613,15 @@ def _lateral_effect(deck: Deck, effect: np.ndarray, loaded, h: float) -> tuple:
     import hashlib
 
     effect = np.ascontiguousarray(effect, float)
-    key = (_deck_key(deck), "lateral", loaded.name, effect.shape,
-           hashlib.sha1(effect.tobytes()).hexdigest(), float(h))
-    hit = _STATIC.get(key)
-    if hit is None:
+
+    def compute():
         xl = grid(*deck.x_range, h)
         infl = (effect.T / deck.omega2) @ loaded.shapes(xl, "y")
-        if len(_STATIC) > 512:
-            _STATIC.clear()
-        hit = _STATIC[key] = (np.abs(infl).max(axis=1), infl @ _trapezoid(xl))
-    return tuple(np.array(a, copy=True) for a in hit)
+        return np.abs(infl).max(axis=1), infl @ _trapezoid(xl)
+
+    key = ("lateral", loaded.name, effect.shape, hashlib.sha1(effect.tobytes()).hexdigest(),
+           float(h))
+    return _kept(deck, key, compute)
 
 
 def _member_ends(deck: Deck) -> list:
