@@ -98,7 +98,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     d = U.shape[1]
     p_seg, p_idx, p_n, psi = work.p_seg, work.p_idx, work.p_n, work.psi
     s0, ds, s_new, s1, Prow = work.s0, work.ds, work.s_new, work.s1, work.Prow
-    au, on_bridge = work.au, work.on_bridge
+    au = work.au
     bm, bc, hist_b, q1, res, res_prev, Qf = (work.bm, work.bc, work.hist_b, work.q1, work.res,
                                              work.res_prev, work.Qf)
     rd0, ra0, rall, xb, Ph = work.rd0, work.ra0, work.rall, work.xb, work.Ph
@@ -156,7 +156,6 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 if p_n[p] > 0:
                     on = True
                     break
-            on_bridge[e] = on
             if on:
                 au[n_au] = e
                 n_au += 1
@@ -330,12 +329,14 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
             # (accept_law_change)
             settled = True
             res_pass, dc_pass = 0.0, 0.0
-            for e in range(nU):
+            # the first pass: every unit; the later ones only those on the bridge, au[:n_au]
+            # (a unit off it left the first at Newton's converged state with its rails held,
+            # which are its rails: later passes change nothing)
+            for k in range(nU if law_pass == 0 else n_au):
+                e = au[k]
                 t = u_tab[e]
                 nw = l_nw[t]
-                if nw == 0 or (law_pass > 0 and not on_bridge[e]):
-                    # (a unit off the bridge left its first pass at Newton's converged state
-                    # with its rails held, which are its rails: later passes change nothing)
+                if nw == 0:
                     continue
                 _observe(l_oc[t], l_ou[t], l_ov[t], N_OBS * nw, u_n[e], u_off[e], r_off[e],
                          u1, ud1, r, rd, obs0)

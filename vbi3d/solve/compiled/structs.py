@@ -173,7 +173,6 @@ class Scratch(NamedTuple):
     s1: np.ndarray  # (nW + 1,)
     Prow: np.ndarray  # (nW,) forces per row
     au: np.ndarray  # (nU,) int64 the units with an input on the bridge first, then the others
-    on_bridge: np.ndarray  # (nU,) bool
     bm: np.ndarray  # (m,)
     bc: np.ndarray  # (m,)
     hist_b: np.ndarray  # (m,)
@@ -233,7 +232,7 @@ def scratch(bridge: Bridge, inputs: Inputs, tracks: Tracks, points: Points, unit
     return Scratch(
         np.full(nP, -1, dtype=np.int64), z((nP, amax), dtype=np.int64), z(nP, dtype=np.int64),
         z((nP, amax, 4)), z(nW + sw), z(nW + sw), z(nW), z(nW + 1), z(nW),
-        np.arange(nU, dtype=np.int64), z(nU, dtype=np.bool_),
+        np.arange(nU, dtype=np.int64),
         z(m), z(m), z(m), z(m), z(m), z(m), z(m), z(w), z(w), z(3 * w), z(sx), z(w),
         z(d), z(d), z(d), z(2 * nmax), z(2 * nmax * lanes_n), z(nmax * lanes_n),
         z(units.Sx.shape[2] * lanes_n), z(nmax * lanes_n),
