@@ -229,7 +229,7 @@ def test_the_banded_force_solve_is_the_dense_one(monkeypatch):
     w = system.n_inputs
     D = StepSolver(system.structure, system.newmark).receptance(input_rows(system, n - 1))
     lo, hi = np.empty(3 * w, dtype=np.int64), np.empty(3 * w, dtype=np.int64)
-    _row_extents(D, D_CUT, lo, hi)
+    _row_extents(D, D_CUT, np.zeros(3 * w, dtype=np.int64), np.full(3 * w, w - 1), lo, hi)
     kl = ku = 0
     for unit in system.units:
         rows = np.concatenate([unit.inputs + d * w for d in range(3)])

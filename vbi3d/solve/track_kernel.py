@@ -119,23 +119,23 @@ I - G D is banded in the inputs' order (along the train) and is factorised as su
 
 
 @_njit
-def _row_extents(D, cut, lo, hi):
+def _row_extents(D, cut, w_lo, w_hi, lo, hi):
     """lo[k], hi[k]: the first and last column of row k of D with |D| above ``cut`` times the
-    row's largest (lo > hi: a zero row)."""
+    row's largest (lo > hi: a zero row), the row being zero outside columns w_lo[k]..w_hi[k]."""
     n_rows, n = D.shape
     for k in range(n_rows):
         big = 0.0
-        for j in range(n):
+        for j in range(w_lo[k], w_hi[k] + 1):
             big = max(big, abs(D[k, j]))
         t = cut * big
         lo[k], hi[k] = n, -1
         if big == 0.0:
             continue
-        for j in range(n):
+        for j in range(w_lo[k], w_hi[k] + 1):
             if abs(D[k, j]) > t:
                 lo[k] = j
                 break
-        for j in range(n - 1, -1, -1):
+        for j in range(w_hi[k], w_lo[k] - 1, -1):
             if abs(D[k, j]) > t:
                 hi[k] = j
                 break
@@ -313,6 +313,11 @@ class TrackScratch(NamedTuple):
     E: np.ndarray
     d_lo: np.ndarray
     d_hi: np.ndarray
+    d_wlo: np.ndarray
+    d_whi: np.ndarray
+    ue_lo: np.ndarray
+    ue_hi: np.ndarray
+    near: np.ndarray
     u_lo: np.ndarray
     u_hi: np.ndarray
     rc: np.ndarray
@@ -386,6 +391,11 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     E = np.zeros((w, w))
     d_lo = np.zeros(3 * w, dtype=np.int64)
     d_hi = np.zeros(3 * w, dtype=np.int64)
+    d_wlo = np.full(3 * w, w, dtype=np.int64)  # (the columns of D's rows written: none)
+    d_whi = np.full(3 * w, -1, dtype=np.int64)
+    ue_lo = np.zeros(n_units, dtype=np.int64)
+    ue_hi = np.zeros(n_units, dtype=np.int64)
+    near = np.zeros(n_units, dtype=np.int64)
     u_lo = np.zeros(n_units, dtype=np.int64)
     u_hi = np.zeros(n_units, dtype=np.int64)
     rc = np.zeros(w)
@@ -422,22 +432,13 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     l_work = np.zeros(18)
     return TrackScratch(
         bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
-        v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, u_lo, u_hi, rc, f,
-        tq, Tz, P, r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l,
-        jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A,
+        v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, d_wlo, d_whi, ue_lo,
+        ue_hi, near, u_lo, u_hi, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf,
+        hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A,
         l_work)
 
 
 # -- the step loop -----------------------------------------------------------------------
-@_njit
-def _csr_mv(ptr, idx, val, x, out, n):
-    for i in range(n):
-        s = 0.0
-        for p in range(ptr[i], ptr[i + 1]):
-            s += val[p] * x[idx[p]]
-        out[i] = s
-
-
 @_njit
 def _hermite(xi, le, out, sign):
     """The Hermite rows (3, 4) of displacement, slope and curvature at xi, times sign."""
@@ -606,12 +607,14 @@ def _solve_columns(A, B):
                 for j in range(m):
                     B[i, j] -= f * B[k, j]
     for k in range(n - 1, -1, -1):
+        for i in range(k + 1, n):
+            a = A[k, i]
+            if a != 0.0:
+                for j in range(m):
+                    B[k, j] -= a * B[i, j]
         inv = 1.0 / A[k, k]
         for j in range(m):
-            s = B[k, j]
-            for i in range(k + 1, n):
-                s -= A[k, i] * B[i, j]
-            B[k, j] = s * inv
+            B[k, j] *= inv
 
 
 @_njit
@@ -623,37 +626,42 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, Gc, l_E, l_Jo, l_K, l_Jt):
         for a in range(nr):
             for b in range(nr):
                 Dl[d * nr + a, b] = D[d * w + u_in[e, a], u_in[e, b]]
-    Ml = np.empty((nr, nr))
+    Ml = np.zeros((nr, nr))
     for a in range(nr):
         ia = u_in[e, a]
-        for b in range(nr):
-            s = 1.0 if a == b else 0.0
-            for d in range(3):
-                for k in range(nr):
-                    s -= Gc[ia, d * w + u_in[e, k]] * Dl[d * nr + k, b]
-            Ml[a, b] = s
+        Ml[a, a] = 1.0
+        for d in range(3):
+            for k in range(nr):
+                gk = Gc[ia, d * w + u_in[e, k]]
+                if gk != 0.0:
+                    for b in range(nr):
+                        Ml[a, b] -= gk * Dl[d * nr + k, b]
     X = np.empty((nr, nc))
     for a in range(nr):
         for b in range(nc):
             X[a, b] = l_E[e, a, b]
     _solve_columns(Ml, X)
-    Y = np.empty((3 * nr, nc))  # D_II X: the rail motion per correction, then K of it
-    for q in range(3 * nr):
-        for b in range(nc):
-            t = 0.0
-            for a in range(nr):
-                t += Dl[q, a] * X[a, b]
-            Y[q, b] = t
+    # Jo + (K D_II) X, the products row by row (inner loops contiguous, zeros skipped)
+    KD = np.zeros(nr)
     for k in range(no):
+        for a in range(nr):
+            KD[a] = 0.0
+        for q in range(3 * nr):
+            kq = l_K[e, k, q]
+            if kq != 0.0:
+                for a in range(nr):
+                    KD[a] += kq * Dl[q, a]
         for b in range(nc):
-            s = l_Jo[e, k, b]
-            for q in range(3 * nr):
-                s += l_K[e, k, q] * Y[q, b]
-            l_Jt[e, k, b] = s
+            l_Jt[e, k, b] = l_Jo[e, k, b]
+        for a in range(nr):
+            ka = KD[a]
+            if ka != 0.0:
+                for b in range(nc):
+                    l_Jt[e, k, b] += ka * X[a, b]
 
 
 @_njit
-def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_val,
+def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
             LR, inv_d, perm, iperm, Zb, aq_ptr, aq_idx, aq_val, Sinv, W,
             in_line, in_track, in_sign, in_cls, in_vx, reach, l_off, l_nn, l_x0, l_le,
             e_ptr, s_ptr, s_act, c_x0, c_len, c_nseg, c_coef,
@@ -672,7 +680,8 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
     n_units = len(u_nf)
     # the working arrays (track_scratch)
     (bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo, v_hi,
-     used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, u_lo, u_hi, rc, f, tq, Tz, P,
+     used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, d_wlo, d_whi, ue_lo, ue_hi,
+     near, u_lo, u_hi, rc, f, tq, Tz, P,
      r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
      l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work) = work
     for step in range(start, stop):
@@ -689,10 +698,12 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
         for k in range(nz):
             bm[k] = c0 * z[k] + c2 * zd[k] + c3 * za[k]
             bc[k] = c1 * z[k] + c4 * zd[k] + c5 * za[k]
-        _csr_mv(mz_ptr, mz_idx, mz_val, bm, rhs, nz)
-        _csr_mv(cz_ptr, cz_idx, cz_val, bc, tmp, nz)
-        for k in range(nz):
-            rhs[k] += tmp[k]
+        for k in range(nz):  # (M_z and C_z on the union of their patterns: one pass)
+            s = 0.0
+            for p in range(mc_ptr[k], mc_ptr[k + 1]):
+                col = mc_idx[p]
+                s += mc_m[p] * bm[col] + mc_c[p] * bc[col]
+            rhs[k] = s
         _band_solve(LR, inv_d, perm, rhs[:nt], yp, wp)
         for j in range(m):
             s = rhs[nt + j]
@@ -754,28 +765,72 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                 if abs(V[ma, j]) > D_CUT * big:
                     v_lo[ma] = min(v_lo[ma], j)
                     v_hi[ma] = j
-        for i in range(w):
-            lo, hi = w, -1
-            for a in range(n_act[i]):
-                lo, hi = min(lo, v_lo[act[i, a]]), max(hi, v_hi[act[i, a]])
-            for d in range(3):
-                for j in range(w):
-                    s = 0.0
-                    if lo <= j <= hi:  # (the modal term: zero to D_CUT beyond)
-                        for a in range(n_act[i]):
-                            mode = act[i, a]
-                            s += U[d, i, mode] * V[mode, j]
-                    li, lj = in_line[i], in_line[j]
-                    if li >= 0 and li == lj and abs(el[i] - el[j]) <= reach[li]:
-                        for a in range(4):
-                            va = vals[d, i, a]
-                            if va == 0.0:
+        # (each row of D is written where its terms can be non-zero: the columns its modes
+        # reach, and the inputs on its rail line within reach, found through their units)
+        for k in range(3 * w):
+            for j in range(d_wlo[k], d_whi[k] + 1):
+                D[k, j] = 0.0
+        reach_max = 0
+        for li in range(len(reach)):
+            reach_max = max(reach_max, reach[li])
+        for e in range(n_units):  # the rail elements each unit's inputs are on
+            lo, hi = 1 << 62, -(1 << 62)
+            for b in range(u_nr[e]):
+                ib = u_in[e, b]
+                if in_line[ib] >= 0:
+                    lo, hi = min(lo, el[ib]), max(hi, el[ib])
+            ue_lo[e], ue_hi[e] = lo, hi
+        for e in range(n_units):
+            n_near = 0
+            for e2 in range(n_units):
+                if ue_lo[e2] <= ue_hi[e] + reach_max and ue_hi[e2] >= ue_lo[e] - reach_max:
+                    near[n_near] = e2
+                    n_near += 1
+            for b0 in range(u_nr[e]):
+                i = u_in[e, b0]
+                lo, hi = w, -1
+                for a in range(n_act[i]):
+                    lo, hi = min(lo, v_lo[act[i, a]]), max(hi, v_hi[act[i, a]])
+                li = in_line[i]
+                for d in range(3):  # the modal term: zero to D_CUT beyond lo..hi
+                    k = d * w + i
+                    for a in range(n_act[i]):
+                        mode = act[i, a]
+                        u_im = U[d, i, mode]
+                        if u_im != 0.0:
+                            for j in range(lo, hi + 1):
+                                D[k, j] += u_im * V[mode, j]
+                wlo, whi = lo, hi
+                if li >= 0:  # the rail term: A_tt^-1 between the two inputs' DOFs
+                    for tn in range(n_near):
+                        e2 = near[tn]
+                        for b2 in range(u_nr[e2]):
+                            j = u_in[e2, b2]
+                            if in_line[j] != li or abs(el[i] - el[j]) > reach[li]:
                                 continue
-                            t = 0.0
-                            for b in range(4):
-                                t += _zget(Zb, iperm, idx[i, a], idx[j, b]) * vals[0, j, b]
-                            s += va * t
-                    D[d * w + i, j] = s
+                            t0 = t1 = t2 = t3 = 0.0  # (A_tt^-1 T_j^T at i's four DOFs)
+                            for bb in range(4):
+                                vb = vals[0, j, bb]
+                                dof_j = idx[j, bb]
+                                t0 += _zget(Zb, iperm, idx[i, 0], dof_j) * vb
+                                t1 += _zget(Zb, iperm, idx[i, 1], dof_j) * vb
+                                t2 += _zget(Zb, iperm, idx[i, 2], dof_j) * vb
+                                t3 += _zget(Zb, iperm, idx[i, 3], dof_j) * vb
+                            for d in range(3):
+                                k = d * w + i
+                                s = D[k, j]
+                                if vals[d, i, 0] != 0.0:
+                                    s += vals[d, i, 0] * t0
+                                if vals[d, i, 1] != 0.0:
+                                    s += vals[d, i, 1] * t1
+                                if vals[d, i, 2] != 0.0:
+                                    s += vals[d, i, 2] * t2
+                                if vals[d, i, 3] != 0.0:
+                                    s += vals[d, i, 3] * t3
+                                D[k, j] = s
+                            wlo, whi = min(wlo, j), max(whi, j)
+                for d in range(3):
+                    d_wlo[d * w + i], d_whi[d * w + i] = wlo, whi
         # -- rail motion offsets: r = T z + r0 (and rates, with the convective terms)
         _apply_rows(bc, nt, in_line, idx, vals, direct, n_act, act, rb, 0)
         for i in range(w):
@@ -817,7 +872,7 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                 p0[ia] = s
         # -- (I - Gc D) c = Gc (B y + D p0): the matrix (fixed within the step), banded in the
         # inputs' order (D_CUT): each unit's rows reach the columns its inputs' rows of D reach
-        _row_extents(D, D_CUT, d_lo, d_hi)
+        _row_extents(D, D_CUT, d_wlo, d_whi, d_lo, d_hi)
         kl, ku = 0, 0
         for e in range(n_units):
             lo, hi = w, -1
@@ -838,13 +893,15 @@ def _kernel(start, stop, c, nt, m, mz_ptr, mz_idx, mz_val, cz_ptr, cz_idx, cz_va
                 j0, j1 = (max(0, ia - kl), min(w - 1, ia + kl + ku)) if banded else (0, w - 1)
                 for j in range(j0, j1 + 1):
                     E[ia, j] = 0.0
-                for j in range(u_lo[e], u_hi[e] + 1):
-                    s = 0.0
-                    for b in range(nr):
-                        ib = u_in[e, b]
-                        s += (Gc[ia, ib] * D[ib, j] + Gc[ia, w + ib] * D[w + ib, j]
-                              + Gc[ia, 2 * w + ib] * D[2 * w + ib, j])
-                    E[ia, j] = -s
+                for b in range(nr):  # (row by row of D, where it is written: contiguous)
+                    ib = u_in[e, b]
+                    for d in range(3):
+                        gd = Gc[ia, d * w + ib]
+                        if gd == 0.0:
+                            continue
+                        k = d * w + ib
+                        for j in range(max(d_wlo[k], u_lo[e]), min(d_whi[k], u_hi[e]) + 1):
+                            E[ia, j] -= gd * D[k, j]
                 E[ia, ia] += 1.0
         if banded:
             if not band_lu(E, w, kl, ku, bpiv):
@@ -1047,6 +1104,17 @@ def _csr_arrays(A):
             np.ascontiguousarray(A.data, dtype=float))
 
 
+def _pattern_pair(M, C):
+    """(ptr, idx, M values, C values): CSR of M and C on the union of their patterns."""
+    M, C = sp.csr_matrix(M), sp.csr_matrix(C)
+    union = (abs(M) + abs(C)).tocsr()
+    union.sort_indices()
+    rows = np.repeat(np.arange(union.shape[0]), np.diff(union.indptr))
+    return (union.indptr.astype(np.int64), union.indices.astype(np.int64),
+            np.ascontiguousarray(M[rows, union.indices].A1, dtype=float),
+            np.ascontiguousarray(C[rows, union.indices].A1, dtype=float))
+
+
 def _active_lists(lists):
     """CSR (ptr, idx) of a list of integer arrays."""
     ptr = np.zeros(len(lists) + 1, dtype=np.int64)
@@ -1061,8 +1129,7 @@ def pack_track(system, solver) -> dict:
     lay = system.structure
     nt, m = lay.n_track, lay.n_modes
     arr = {"nt": nt, "m": m}
-    arr["mz"] = _csr_arrays(lay.M)
-    arr["cz"] = _csr_arrays(lay.C)
+    arr["mc"] = _pattern_pair(lay.M, lay.C)
     if nt:
         ab = solver._chol  # upper form: ab[bw + i - j, j] = U[i, j]
         Ut = np.ascontiguousarray(ab.T)
@@ -1166,6 +1233,9 @@ def _units(system) -> dict:
         out[name] = np.zeros(shape)
     for e, unit in enumerate(units):
         _unit_into(out, e, unit)
+    owned = np.sort(np.concatenate([u.inputs for u in units] + [np.zeros(0, dtype=int)]))
+    if not np.array_equal(owned, np.arange(system.n_inputs)):  # (the loop finds D's columns by unit)
+        raise ValueError("the compiled track loop needs every rail input in exactly one unit")
     contact = system.analysis.interaction == "vbi"
     rows = [(e, j, c) for e, unit in enumerate(units) if contact
             for j, c in enumerate(unit.model.contacts)]
@@ -1302,7 +1372,7 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
         work = track_scratch(nt, m, len(arr["in_line"]), len(u), len(arr["u_nf"]), arr["LR"],
                              arr["Kinv"], arr["l_E"], arr["l_Jo"])
         code, at = _kernel(
-            step, stop, c, nt, m, *arr["mz"], *arr["cz"], arr["LR"], arr["inv_d"],
+            step, stop, c, nt, m, *arr["mc"], arr["LR"], arr["inv_d"],
             arr["perm"], arr["iperm"], arr["Zb"], *arr["aq"], arr["Sinv"], arr["W"],
             arr["in_line"], arr["in_track"], arr["in_sign"], arr["in_cls"], arr["in_vx"],
             arr["reach"], arr["l_off"], arr["l_nn"], arr["l_x0"], arr["l_le"],
