@@ -157,29 +157,38 @@ def test_band_lu_solves_like_the_dense_solve(n, kl, ku):
     assert not band_lu(S, n, kl, ku, np.zeros(n, dtype=np.int64))
 
 
+@pytest.mark.parametrize("copies", [1, 3])
 @pytest.mark.parametrize("bw", [0, 1, 2, 3, 7])
-def test_the_track_sweeps_solve_like_lapack(bw):
+def test_the_track_sweeps_solve_like_lapack(bw, copies):
     """The two sweeps of the track's step matrix (U^T y = b, U x = y, rows laid out by
     sweep_rows, permuted) against LAPACK's banded Cholesky solve, to 1e-12 of the solution:
-    bandwidths 0 to 7 (the accumulators' odd and even counts)."""
+    bandwidths 0 to 7 (the accumulators' odd and even counts); a block diagonal U whose first
+    block comes in ``copies`` copies (the rails of a track, swept side by side) followed by a
+    different block."""
     import scipy.linalg
 
     from vbi3d.solve.track_kernel import _band_solve, sweep_rows
 
-    n = 41
     rng = np.random.default_rng(bw)
-    ab = np.zeros((bw + 1, n))
-    ab[bw] = 4.0 * bw + 1.0
-    for k in range(1, bw + 1):
-        ab[bw - k, k:] = rng.uniform(-1.0, 1.0, n - k)
-    U = scipy.linalg.cholesky_banded(ab)
+
+    def block(n):
+        ab = np.zeros((bw + 1, n))
+        ab[bw] = 4.0 * bw + 1.0
+        for k in range(1, bw + 1):
+            ab[bw - k, k:] = rng.uniform(-1.0, 1.0, n - k)
+        return scipy.linalg.cholesky_banded(ab)
+
+    U1, U2 = block(41), block(17)
+    U = np.hstack([U1] * copies + [U2])
+    n = U.shape[1]
     Ut = np.ascontiguousarray(U.T)
+    blocks = np.array([[0, 41, copies], [41 * copies, 17, 1]], dtype=np.int64)
     perm = rng.permutation(n)
     b = rng.standard_normal(n)
     ref = np.empty(n)
     ref[perm] = scipy.linalg.cho_solve_banded((U, False), b[perm])
     x = np.empty(n)
-    _band_solve(sweep_rows(Ut), 1.0 / Ut[:, -1], perm.astype(np.int64), b, x,
+    _band_solve(sweep_rows(Ut), 1.0 / Ut[:, -1], perm.astype(np.int64), blocks, b, x,
                 np.zeros(n + 2 * bw))
     np.testing.assert_allclose(x, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 

@@ -34,6 +34,8 @@ def test_solve_and_receptance_match_dense_algebra():
     c0, c1, *_ = system.newmark.c
     A = (lay.K + c1 * lay.C + c0 * lay.M).tocsc()
     solver = StepSolver(lay, system.newmark)
+    # the two rails are one block of A_tt and its copy: one factor, swept side by side
+    assert solver.blocks.tolist() == [[0, lay.n_track // 2, 2]]
     rng = np.random.default_rng(1)
     b = rng.standard_normal(lay.n)
     exact = spla.spsolve(A, b)

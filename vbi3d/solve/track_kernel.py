@@ -209,43 +209,107 @@ def sweep_rows(Ut):
 
 
 @_njit
-def _band_solve(LR, inv_d, perm, b, x, wp):
+def _band_solve(LR, inv_d, perm, blocks, b, x, wp):
     """x = A_tt^-1 b with A_tt[perm][:, perm] = U^T U, U upper banded, its rows as
     :func:`sweep_rows` lays them out; wp: scratch of n + 2 bw, zero in its first and last bw.
-
-    Each row of a sweep needs the row solved just before it: the older terms of its sum go in
-    two accumulators while that row is being solved, and its term comes last, so a row waits
-    for one product, not for bw in series (1.8x faster at bw = 7)."""
-    n = LR.shape[0]
+    U is block diagonal: ``blocks`` (first row, order, copies) lists each distinct block, its
+    copies following it with the same rows of U (StepSolver.blocks); the copies (the two
+    rails of a track) are swept in pairs, side by side (1.75x faster than one after the
+    other: a sweep waits on its own last row, and the pair shares the loads of U)."""
     bw = LR.shape[1] // 2
-    for j in range(n):  # U^T y = b[perm]; y_j at wp[bw + j]
-        a0 = b[perm[j]]
+    for g in range(blocks.shape[0]):
+        s0, nb, nc = blocks[g, 0], blocks[g, 1], blocks[g, 2]
+        for r in range(0, nc - 1, 2):
+            _sweep_pair(LR, inv_d, perm, b, wp, bw, s0, nb, r * nb, (r + 1) * nb)
+        if nc % 2:
+            _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, (nc - 1) * nb)
+    for j in range(LR.shape[0]):
+        x[perm[j]] = wp[bw + j]
+
+
+@_njit
+def _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, o):
+    """The two sweeps over rows s0 + o ... s0 + o + nb - 1, with the rows s0 ... of U: each row
+    needs the row solved just before it, so its older terms go in two accumulators while that
+    row is being solved, and its term comes last (a row waits for one product, not for bw in
+    series: 1.8x faster at bw = 7)."""
+    for j in range(s0, s0 + nb):  # U^T y = b[perm]; y_j at wp[bw + j]
+        jr = j + o
+        a0 = b[perm[jr]]
         a1 = 0.0
         k = 0
         while k + 1 < bw - 1:
-            a0 -= LR[j, k] * wp[j + k]
-            a1 -= LR[j, k + 1] * wp[j + k + 1]
+            a0 -= LR[j, k] * wp[jr + k]
+            a1 -= LR[j, k + 1] * wp[jr + k + 1]
             k += 2
         if k < bw - 1:
-            a0 -= LR[j, k] * wp[j + k]
+            a0 -= LR[j, k] * wp[jr + k]
         if bw:
-            a0 -= LR[j, bw - 1] * wp[j + bw - 1]
-        wp[bw + j] = (a0 + a1) * inv_d[j]
-    for i in range(n - 1, -1, -1):  # U x = y
-        a0 = wp[bw + i]
+            a0 -= LR[j, bw - 1] * wp[jr + bw - 1]
+        wp[bw + jr] = (a0 + a1) * inv_d[j]
+    for i in range(s0 + nb - 1, s0 - 1, -1):  # U x = y
+        ir = i + o
+        a0 = wp[bw + ir]
         a1 = 0.0
         k = bw - 1
         while k - 1 > 0:
-            a0 -= LR[i, bw + k] * wp[bw + i + 1 + k]
-            a1 -= LR[i, bw + k - 1] * wp[bw + i + k]
+            a0 -= LR[i, bw + k] * wp[bw + ir + 1 + k]
+            a1 -= LR[i, bw + k - 1] * wp[bw + ir + k]
             k -= 2
         if k > 0:
-            a0 -= LR[i, bw + k] * wp[bw + i + 1 + k]
+            a0 -= LR[i, bw + k] * wp[bw + ir + 1 + k]
         if bw:
-            a0 -= LR[i, bw] * wp[bw + i + 1]
-        wp[bw + i] = (a0 + a1) * inv_d[i]
-    for j in range(n):
-        x[perm[j]] = wp[bw + j]
+            a0 -= LR[i, bw] * wp[bw + ir + 1]
+        wp[bw + ir] = (a0 + a1) * inv_d[i]
+
+
+@_njit
+def _sweep_pair(LR, inv_d, perm, b, wp, bw, s0, nb, o, p):
+    """:func:`_sweep_one` for the two copies at offsets o and p at once."""
+    for j in range(s0, s0 + nb):
+        jo, jp = j + o, j + p
+        a0 = b[perm[jo]]
+        a1 = 0.0
+        c0 = b[perm[jp]]
+        c1 = 0.0
+        k = 0
+        while k + 1 < bw - 1:
+            l0, l1 = LR[j, k], LR[j, k + 1]
+            a0 -= l0 * wp[jo + k]
+            a1 -= l1 * wp[jo + k + 1]
+            c0 -= l0 * wp[jp + k]
+            c1 -= l1 * wp[jp + k + 1]
+            k += 2
+        if k < bw - 1:
+            a0 -= LR[j, k] * wp[jo + k]
+            c0 -= LR[j, k] * wp[jp + k]
+        if bw:
+            a0 -= LR[j, bw - 1] * wp[jo + bw - 1]
+            c0 -= LR[j, bw - 1] * wp[jp + bw - 1]
+        wp[bw + jo] = (a0 + a1) * inv_d[j]
+        wp[bw + jp] = (c0 + c1) * inv_d[j]
+    for i in range(s0 + nb - 1, s0 - 1, -1):
+        io, ip = i + o, i + p
+        a0 = wp[bw + io]
+        a1 = 0.0
+        c0 = wp[bw + ip]
+        c1 = 0.0
+        k = bw - 1
+        while k - 1 > 0:
+            l0, l1 = LR[i, bw + k], LR[i, bw + k - 1]
+            a0 -= l0 * wp[bw + io + 1 + k]
+            a1 -= l1 * wp[bw + io + k]
+            c0 -= l0 * wp[bw + ip + 1 + k]
+            c1 -= l1 * wp[bw + ip + k]
+            k -= 2
+        if k > 0:
+            a0 -= LR[i, bw + k] * wp[bw + io + 1 + k]
+            c0 -= LR[i, bw + k] * wp[bw + ip + 1 + k]
+        if bw:
+            a0 -= LR[i, bw] * wp[bw + io + 1]
+            c0 -= LR[i, bw] * wp[bw + ip + 1]
+        wp[bw + io] = (a0 + a1) * inv_d[i]
+        wp[bw + ip] = (c0 + c1) * inv_d[i]
 
 
 @_njit
@@ -662,7 +726,7 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, Gc, l_E, l_Jo, l_K, l_Jt):
 
 @_njit
 def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
-            LR, inv_d, perm, iperm, Zb, aq_ptr, aq_idx, aq_val, Sinv, W,
+            LR, inv_d, perm, iperm, blocks, Zb, aq_ptr, aq_idx, aq_val, Sinv, W,
             in_line, in_track, in_sign, in_cls, in_vx, reach, l_off, l_nn, l_x0, l_le,
             e_ptr, s_ptr, s_act, c_x0, c_len, c_nseg, c_coef,
             x_all, r_irr, rd_irr, ra_irr,
@@ -704,7 +768,7 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 col = mc_idx[p]
                 s += mc_m[p] * bm[col] + mc_c[p] * bc[col]
             rhs[k] = s
-        _band_solve(LR, inv_d, perm, rhs[:nt], yp, wp)
+        _band_solve(LR, inv_d, perm, blocks, rhs[:nt], yp, wp)
         for j in range(m):
             s = rhs[nt + j]
             for p in range(aq_ptr[j], aq_ptr[j + 1]):
@@ -1013,7 +1077,7 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
             qj = z1[nt + j]
             for p in range(aq_ptr[j], aq_ptr[j + 1]):
                 tmp[aq_idx[p]] -= aq_val[p] * qj
-        _band_solve(LR, inv_d, perm, tmp[:nt], z1[:nt], wp)
+        _band_solve(LR, inv_d, perm, blocks, tmp[:nt], z1[:nt], wp)
         for d in range(3):
             _apply_rows(z1, nt, in_line, idx, vals, direct, n_act, act, Tz[d], d)
         for e in range(n_units):  # (a unit's Gc rows reach its own inputs only)
@@ -1139,7 +1203,7 @@ def pack_track(system, solver) -> dict:
     iperm = np.empty_like(perm)
     iperm[perm] = np.arange(len(perm))
     arr.update(Ut=Ut, LR=sweep_rows(Ut), inv_d=1.0 / Ut[:, -1] if nt else np.zeros(0), perm=perm,
-               iperm=iperm)
+               iperm=iperm, blocks=solver.blocks)
     arr["aq"] = _csr_arrays(sp.csr_matrix(solver.A_tq.T))
     arr["Sinv"] = np.ascontiguousarray(scipy.linalg.lu_solve(solver.S, np.eye(m)))
     W = np.ascontiguousarray(solver.W) if nt else np.zeros((0, m))
@@ -1373,7 +1437,7 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
                              arr["Kinv"], arr["l_E"], arr["l_Jo"])
         code, at = _kernel(
             step, stop, c, nt, m, *arr["mc"], arr["LR"], arr["inv_d"],
-            arr["perm"], arr["iperm"], arr["Zb"], *arr["aq"], arr["Sinv"], arr["W"],
+            arr["perm"], arr["iperm"], arr["blocks"], arr["Zb"], *arr["aq"], arr["Sinv"], arr["W"],
             arr["in_line"], arr["in_track"], arr["in_sign"], arr["in_cls"], arr["in_vx"],
             arr["reach"], arr["l_off"], arr["l_nn"], arr["l_x0"], arr["l_le"],
             arr["e_ptr"], arr["s_ptr"], arr["s_act"], arr["c_x0"], arr["c_len"],

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import reverse_cuthill_mckee
+from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 
 __all__ = ["StepSolver", "decay_length"]
 
@@ -74,18 +74,48 @@ class StepSolver:
     # -- full solves ---------------------------------------------------------------------------
     def _banded(self, A) -> None:
         """Banded Cholesky factor of the SPD A_tt in reverse Cuthill-McKee order (the rails'
-        DOFs and their chains: a band of a few DOFs)."""
+        DOFs and their chains: a band of a few DOFs).
+
+        A_tt falls apart into one block per rail line (the rails are not coupled to each
+        other), and the lines of a track are copies of one another: a block equal to an
+        earlier one (entry for entry, its DOFs in the same order) takes that block's order
+        and factor, so that the copies are solved as one block with several right-hand sides
+        (``blocks``: first row in the factor's order, order and copies of each distinct
+        block)."""
         n = A.shape[0]
+        self.blocks = np.zeros((0, 3), dtype=np.int64)
         if not n:
             return
-        perm = reverse_cuthill_mckee(A.tocsr(), symmetric_mode=True)
-        P = A.tocsr()[perm][:, perm].tocoo()
-        upper = P.row <= P.col
-        bw = int(np.max(P.col[upper] - P.row[upper]))
-        ab = np.zeros((bw + 1, n))
-        ab[bw + P.row[upper] - P.col[upper], P.col[upper]] = P.data[upper]
-        self._perm = perm
-        self._chol = scipy.linalg.cholesky_banded(ab)
+        A = A.tocsr()
+        n_comp, label = connected_components(A, directed=False)
+        members = [np.flatnonzero(label == c) for c in range(n_comp)]
+        classes = []  # [representative's matrix, its order, its factor, the copies' DOFs]
+        for dofs in members:
+            sub = A[dofs][:, dofs]
+            for cls in classes:
+                if cls[0].shape == sub.shape and (cls[0] != sub).nnz == 0:
+                    cls[3].append(dofs)
+                    break
+            else:
+                order = reverse_cuthill_mckee(sub, symmetric_mode=True)
+                P = sub[order][:, order].tocoo()
+                upper = P.row <= P.col
+                bw = int(np.max(P.col[upper] - P.row[upper]))
+                ab = np.zeros((bw + 1, len(dofs)))
+                ab[bw + P.row[upper] - P.col[upper], P.col[upper]] = P.data[upper]
+                classes.append([sub, order, scipy.linalg.cholesky_banded(ab), [dofs]])
+        bw = max(cls[2].shape[0] for cls in classes) - 1
+        perm, cols, blocks = [], [], []
+        for _sub, order, chol, copies in classes:
+            padded = np.zeros((bw + 1, chol.shape[1]))
+            padded[bw + 1 - chol.shape[0]:] = chol
+            blocks.append((sum(len(p) for p in perm), len(order), len(copies)))
+            for dofs in copies:
+                perm.append(dofs[order])
+                cols.append(padded)
+        self._perm = np.concatenate(perm)
+        self._chol = np.hstack(cols)
+        self.blocks = np.array(blocks, dtype=np.int64)
 
     def _solve_tt(self, b: np.ndarray) -> np.ndarray:
         """A_tt^-1 b (b: (n_t,) or (n_t, k))."""
