@@ -896,12 +896,12 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 for d in range(3):
                     d_wlo[d * w + i], d_whi[d * w + i] = wlo, whi
         # -- rail motion offsets: r = T z + r0 (and rates, with the convective terms)
-        _apply_rows(bc, nt, in_line, idx, vals, direct, n_act, act, rb, 0)
+        _apply_rows(bc, nt, in_line, idx, vals, direct, n_act, act, rb, np.int64(0))
         for i in range(w):
             r0[i] = r_irr[step, i]
             rd0[i] = -rb[i] + rd_irr[step, i]
-        _apply_rows(bm, nt, in_line, idx, vals, direct, n_act, act, ra0, 0)
-        _apply_rows(bc, nt, in_line, idx, vals, direct, n_act, act, rb, 1)
+        _apply_rows(bm, nt, in_line, idx, vals, direct, n_act, act, ra0, np.int64(0))
+        _apply_rows(bc, nt, in_line, idx, vals, direct, n_act, act, rb, np.int64(1))
         for i in range(w):
             ra0[i] = -ra0[i] - 2.0 * in_vx[i] * rb[i] + ra_irr[step, i]
         # -- vehicles: history, p0 and G (P = p0 + Gc [T z; T' z; T'' z])
@@ -937,7 +937,7 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
         # -- (I - Gc D) c = Gc (B y + D p0): the matrix (fixed within the step), banded in the
         # inputs' order (D_CUT): each unit's rows reach the columns its inputs' rows of D reach
         _row_extents(D, D_CUT, d_wlo, d_whi, d_lo, d_hi)
-        kl, ku = 0, 0
+        kl, ku = np.int64(0), np.int64(0)  # (not literals: one signature of band_lu)
         for e in range(n_units):
             lo, hi = w, -1
             for b in range(u_nr[e]):
