@@ -214,13 +214,13 @@ def _band_solve(LR, inv_d, perm, blocks, b, x, wp):
     :func:`sweep_rows` lays them out; wp: scratch of n + 2 bw, zero in its first and last bw.
     U is block diagonal: ``blocks`` (first row, order, copies) lists each distinct block, its
     copies following it with the same rows of U (StepSolver.blocks); the copies (the two
-    rails of a track) are swept in pairs, side by side (1.75x faster than one after the
+    rails of a track) are swept in pairs, side by side (1.5x faster than one after the
     other: a sweep waits on its own last row, and the pair shares the loads of U)."""
     bw = LR.shape[1] // 2
     for g in range(blocks.shape[0]):
         s0, nb, nc = blocks[g, 0], blocks[g, 1], blocks[g, 2]
         for r in range(0, nc - 1, 2):
-            _sweep_pair(LR, inv_d, perm, b, wp, bw, s0, nb, r * nb, (r + 1) * nb)
+            _sweeps(LR, inv_d, perm, b, wp, bw, s0, nb, r * nb, (r + 1) * nb)
         if nc % 2:
             _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, (nc - 1) * nb)
     for j in range(LR.shape[0]):
@@ -229,52 +229,55 @@ def _band_solve(LR, inv_d, perm, blocks, b, x, wp):
 
 @_njit
 def _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, o):
-    """The two sweeps over rows s0 + o ... s0 + o + nb - 1, with the rows s0 ... of U: each row
-    needs the row solved just before it, so its older terms go in two accumulators while that
-    row is being solved, and its term comes last (a row waits for one product, not for bw in
-    series: 1.8x faster at bw = 7)."""
+    """The two sweeps over the rows s0 + o ... s0 + o + nb - 1 with the rows s0 ... of U.
+    Each row needs the row solved just before it: its older terms go in two accumulators
+    while that row is being solved, and its term comes last (a row waits for one product,
+    not for bw in series: 1.8x faster at bw = 7)."""
     for j in range(s0, s0 + nb):  # U^T y = b[perm]; y_j at wp[bw + j]
-        jr = j + o
-        a0 = b[perm[jr]]
+        jo = j + o
+        a0 = b[perm[jo]]
         a1 = 0.0
         k = 0
         while k + 1 < bw - 1:
-            a0 -= LR[j, k] * wp[jr + k]
-            a1 -= LR[j, k + 1] * wp[jr + k + 1]
+            a0 -= LR[j, k] * wp[jo + k]
+            a1 -= LR[j, k + 1] * wp[jo + k + 1]
             k += 2
         if k < bw - 1:
-            a0 -= LR[j, k] * wp[jr + k]
+            a0 -= LR[j, k] * wp[jo + k]
         if bw:
-            a0 -= LR[j, bw - 1] * wp[jr + bw - 1]
-        wp[bw + jr] = (a0 + a1) * inv_d[j]
+            a0 -= LR[j, bw - 1] * wp[jo + bw - 1]
+        wp[bw + jo] = (a0 + a1) * inv_d[j]
     for i in range(s0 + nb - 1, s0 - 1, -1):  # U x = y
-        ir = i + o
-        a0 = wp[bw + ir]
+        io = i + o
+        a0 = wp[bw + io]
         a1 = 0.0
         k = bw - 1
         while k - 1 > 0:
-            a0 -= LR[i, bw + k] * wp[bw + ir + 1 + k]
-            a1 -= LR[i, bw + k - 1] * wp[bw + ir + k]
+            a0 -= LR[i, bw + k] * wp[bw + io + 1 + k]
+            a1 -= LR[i, bw + k - 1] * wp[bw + io + k]
             k -= 2
         if k > 0:
-            a0 -= LR[i, bw + k] * wp[bw + ir + 1 + k]
+            a0 -= LR[i, bw + k] * wp[bw + io + 1 + k]
         if bw:
-            a0 -= LR[i, bw] * wp[bw + ir + 1]
-        wp[bw + ir] = (a0 + a1) * inv_d[i]
+            a0 -= LR[i, bw] * wp[bw + io + 1]
+        wp[bw + io] = (a0 + a1) * inv_d[i]
 
 
 @_njit
-def _sweep_pair(LR, inv_d, perm, b, wp, bw, s0, nb, o, p):
-    """:func:`_sweep_one` for the two copies at offsets o and p at once."""
-    for j in range(s0, s0 + nb):
-        jo, jp = j + o, j + p
+def _sweeps(LR, inv_d, perm, b, wp, bw, s0, nb, o, p):
+    """The two sweeps over the rows s0 + o ... s0 + o + nb - 1 and s0 + p ... of two copies,
+    with the rows s0 ... of U, side by side (as :func:`_sweep_one` for one)."""
+    for j in range(s0, s0 + nb):  # U^T y = b[perm]; y_j at wp[bw + j]
+        jo = j + o
+        jp = j + p
         a0 = b[perm[jo]]
         a1 = 0.0
         c0 = b[perm[jp]]
         c1 = 0.0
         k = 0
         while k + 1 < bw - 1:
-            l0, l1 = LR[j, k], LR[j, k + 1]
+            l0 = LR[j, k]
+            l1 = LR[j, k + 1]
             a0 -= l0 * wp[jo + k]
             a1 -= l1 * wp[jo + k + 1]
             c0 -= l0 * wp[jp + k]
@@ -288,15 +291,17 @@ def _sweep_pair(LR, inv_d, perm, b, wp, bw, s0, nb, o, p):
             c0 -= LR[j, bw - 1] * wp[jp + bw - 1]
         wp[bw + jo] = (a0 + a1) * inv_d[j]
         wp[bw + jp] = (c0 + c1) * inv_d[j]
-    for i in range(s0 + nb - 1, s0 - 1, -1):
-        io, ip = i + o, i + p
+    for i in range(s0 + nb - 1, s0 - 1, -1):  # U x = y
+        io = i + o
+        ip = i + p
         a0 = wp[bw + io]
         a1 = 0.0
         c0 = wp[bw + ip]
         c1 = 0.0
         k = bw - 1
         while k - 1 > 0:
-            l0, l1 = LR[i, bw + k], LR[i, bw + k - 1]
+            l0 = LR[i, bw + k]
+            l1 = LR[i, bw + k - 1]
             a0 -= l0 * wp[bw + io + 1 + k]
             a1 -= l1 * wp[bw + io + k]
             c0 -= l0 * wp[bw + ip + 1 + k]
