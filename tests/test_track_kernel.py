@@ -216,7 +216,7 @@ def test_the_banded_force_solve_is_the_dense_one(monkeypatch):
     rule). Factorised within its band, the compiled loop gives the histories of the dense LU
     (``BANDED_BELOW = 0``) to 1e-10 of their scale: round-off, and the entries below D_CUT."""
     from vbi3d.solve import track_kernel
-    from vbi3d.solve.track_kernel import D_CUT, _row_extents
+    from vbi3d.solve.track_kernel import D_CUT
     from vbi3d.solve.track_layout import input_rows
     from vbi3d.solve.track_solver import StepSolver
 
@@ -238,7 +238,10 @@ def test_the_banded_force_solve_is_the_dense_one(monkeypatch):
     w = system.n_inputs
     D = StepSolver(system.structure, system.newmark).receptance(input_rows(system, n - 1))
     lo, hi = np.empty(3 * w, dtype=np.int64), np.empty(3 * w, dtype=np.int64)
-    _row_extents(D, D_CUT, np.zeros(3 * w, dtype=np.int64), np.full(3 * w, w - 1), lo, hi)
+    big = np.abs(D).max(axis=1)
+    for k in range(3 * w):  # each row's first and last entry above D_CUT of its largest
+        cols = np.flatnonzero(np.abs(D[k]) > D_CUT * big[k])
+        lo[k], hi[k] = (cols[0], cols[-1]) if big[k] > 0.0 else (w, -1)
     kl = ku = 0
     for unit in system.units:
         rows = np.concatenate([unit.inputs + d * w for d in range(3)])

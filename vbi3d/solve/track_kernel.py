@@ -23,14 +23,14 @@ the modes, eqs. of :mod:`vbi3d.solve.track_solver`); what makes it cheap:
   viaduct of simply supported spans, one span's); those lists are found once, and the
   wheels' modal rows, their products with S^-1 and the receptance's modal term run over them;
 * the wheels' forces: a wheel's force reaches the rail 80 m away at 1e-9 of its own, 200 m
-  away at 1e-20, so the receptance D and I - G D are banded along the train (entries below
-  :data:`D_CUT` of their row's largest are zero, the modal term is summed only where the
-  mode's row of S^-1 U_T^T reaches): I - G D is LU-factorised once per step inside its band
-  (:func:`band_lu`: n kl (kl + ku) against n^3/3; LAPACK's dense dgetrf where the band is
-  more than half the matrix) and solved per law pass (the nonlinear contacts' passes of
-  :mod:`track_loop`, each unit's Jacobian with its rails free from
-  :mod:`vbi3d.solve.track_law`, computed once per step and unit); the products of D with
-  the forces run over each row's band;
+  away at 1e-20, so the receptance D = D_rail + U V and I - G D are banded along the train
+  (V = S^-1 U_T^T, each mode's row cut at :data:`D_CUT` of its largest). D's modal term is
+  kept as that product, never formed: G D = G D_rail + (G U) V, D f = D_rail f + U (V f);
+  its rail term is written only for the pairs of inputs on one rail within reach. I - G D is
+  LU-factorised once per step inside its band (:func:`band_lu`: n kl (kl + ku) against
+  n^3/3; LAPACK's dense dgetrf where the band is more than half the matrix) and solved per
+  law pass (the nonlinear contacts' passes of :mod:`track_loop`, each unit's Jacobian with
+  its rails free from :mod:`vbi3d.solve.track_law`, computed once per step and unit);
 * vehicles enter through their condensed step matrices as in :mod:`vbi3d.solve.kernel`; the
   loop returns to Python when a one-sided contact opens or closes (the unit is condensed
   again and the step redone) and at the end of a chunk (progress bar, Ctrl-C).
@@ -113,32 +113,10 @@ BANDED_BELOW = 0.5
 LAPACK's dense LU is the faster); 0: always dense."""
 
 D_CUT = 1e-14
-"""Entries of the receptance D below this fraction of their row's largest are taken as zero:
-a wheel's force reaches the rail 80 m away at 1e-9 of its own and 200 m away at 1e-20, so
-I - G D is banded in the inputs' order (along the train) and is factorised as such."""
-
-
-@_njit
-def _row_extents(D, cut, w_lo, w_hi, lo, hi):
-    """lo[k], hi[k]: the first and last column of row k of D with |D| above ``cut`` times the
-    row's largest (lo > hi: a zero row), the row being zero outside columns w_lo[k]..w_hi[k]."""
-    n_rows, n = D.shape
-    for k in range(n_rows):
-        big = 0.0
-        for j in range(w_lo[k], w_hi[k] + 1):
-            big = max(big, abs(D[k, j]))
-        t = cut * big
-        lo[k], hi[k] = n, -1
-        if big == 0.0:
-            continue
-        for j in range(w_lo[k], w_hi[k] + 1):
-            if abs(D[k, j]) > t:
-                lo[k] = j
-                break
-        for j in range(w_hi[k], w_lo[k] - 1, -1):
-            if abs(D[k, j]) > t:
-                hi[k] = j
-                break
+"""Entries of a mode's row of V = S^-1 U_T^T (the receptance's modal term D = ... + U V) below
+this fraction of the row's largest are taken as zero: a wheel's force reaches the rail 80 m
+away at 1e-9 of its own and 200 m away at 1e-20, so I - G D is banded in the inputs' order
+(along the train) and is factorised as such."""
 
 
 @_njit
@@ -380,13 +358,17 @@ class TrackScratch(NamedTuple):
     p0: np.ndarray
     Gc: np.ndarray
     E: np.ndarray
-    d_lo: np.ndarray
-    d_hi: np.ndarray
+    m_lo: np.ndarray
+    m_hi: np.ndarray
     d_wlo: np.ndarray
     d_whi: np.ndarray
     ue_lo: np.ndarray
     ue_hi: np.ndarray
     near: np.ndarray
+    umode: np.ndarray
+    gu: np.ndarray
+    vp: np.ndarray
+    vf: np.ndarray
     u_lo: np.ndarray
     u_hi: np.ndarray
     rc: np.ndarray
@@ -458,13 +440,17 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     p0 = np.zeros(w)
     Gc = np.zeros((w, 3 * w))
     E = np.zeros((w, w))
-    d_lo = np.zeros(3 * w, dtype=np.int64)
-    d_hi = np.zeros(3 * w, dtype=np.int64)
+    m_lo = np.zeros(w, dtype=np.int64)  # (the inputs each input's modes reach)
+    m_hi = np.zeros(w, dtype=np.int64)
     d_wlo = np.full(3 * w, w, dtype=np.int64)  # (the columns of D's rows written: none)
     d_whi = np.full(3 * w, -1, dtype=np.int64)
     ue_lo = np.zeros(n_units, dtype=np.int64)
     ue_hi = np.zeros(n_units, dtype=np.int64)
     near = np.zeros(n_units, dtype=np.int64)
+    umode = np.zeros(m, dtype=np.int64)
+    gu = np.zeros(m)
+    vp = np.zeros(m)
+    vf = np.zeros(m)
     u_lo = np.zeros(n_units, dtype=np.int64)
     u_hi = np.zeros(n_units, dtype=np.int64)
     rc = np.zeros(w)
@@ -501,9 +487,9 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     l_work = np.zeros(18)
     return TrackScratch(
         bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
-        v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, d_wlo, d_whi, ue_lo,
-        ue_hi, near, u_lo, u_hi, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf,
-        hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A,
+        v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo,
+        ue_hi, near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc,
+        hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A,
         l_work)
 
 
@@ -607,9 +593,21 @@ def _zget(Zb, ip, p, q):
 
 
 @_njit
-def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, d_lo, d_hi, f, r0, rd0, ra0,
-               in_vx, hu, Sx, u, ud, ua, oc, ou, ov, no, rl, rdl, u1, ud1, obs):
-    """A unit's wheel observations at the step's forces f: its rail motion B z = B y + D f,
+def _modal_product(V, v_lo, v_hi, union, nu, f, out):
+    """out[mode] = V[mode] f over each mode in use, within its reach."""
+    for a in range(nu):
+        mode = union[a]
+        s = 0.0
+        for j in range(v_lo[mode], v_hi[mode] + 1):
+            s += V[mode, j] * f[j]
+        out[mode] = s
+
+
+@_njit
+def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, d_lo, d_hi, U, n_act, act, vf, f,
+               r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua, oc, ou, ov, no, rl, rdl, u1, ud1, obs):
+    """A unit's wheel observations at the step's forces f: its rail motion B z = B y + D f
+    (D's rail term over its rows' columns d_lo..d_hi, its modal term U (V f), vf = V f),
     its free DOFs (eq. 1 of system.py) and O_u [u, r] + O_v [u', r'] (sparse rows: columns
     oc[e] of [free, rail], weights ou[e], ov[e])."""
     for a in range(nf):
@@ -626,6 +624,11 @@ def _law_state(e, w, c0, c1, c4, c5, nf, nr, o, u_in, By, D, d_lo, d_hi, f, r0, 
             t0 += D[ib, j] * fj
             t1 += D[w + ib, j] * fj
             t2 += D[2 * w + ib, j] * fj
+        for a in range(n_act[ib]):
+            mode = act[ib, a]
+            t0 += U[0, ib, mode] * vf[mode]
+            t1 += U[1, ib, mode] * vf[mode]
+            t2 += U[2, ib, mode] * vf[mode]
         v = in_vx[ib]
         rl[b] = t0 + r0[ib]
         rdl[b] = c1 * t0 + v * t1 + rd0[ib]
@@ -687,14 +690,21 @@ def _solve_columns(A, B):
 
 
 @_njit
-def _law_jacobian(e, w, nr, no, nc, u_in, D, Gc, l_E, l_Jo, l_K, l_Jt):
+def _law_jacobian(e, w, nr, no, nc, u_in, D, U, n_act, act, V, Gc, l_E, l_Jo, l_K, l_Jt):
     """l_Jt[e] = Jo + K D_II (I - G_II D_II)^-1 E: the observations' response to the unit's
-    corrections with its rails free (track_law.track_jacobian)."""
+    corrections with its rails free (track_law.track_jacobian); D_II = D_rail + U V between
+    the unit's inputs."""
     Dl = np.empty((3 * nr, nr))
     for d in range(3):
         for a in range(nr):
+            ia = u_in[e, a]
             for b in range(nr):
-                Dl[d * nr + a, b] = D[d * w + u_in[e, a], u_in[e, b]]
+                ib = u_in[e, b]
+                s = D[d * w + ia, ib]
+                for q in range(n_act[ia]):
+                    mode = act[ia, q]
+                    s += U[d, ia, mode] * V[mode, ib]
+                Dl[d * nr + a, b] = s
     Ml = np.zeros((nr, nr))
     for a in range(nr):
         ia = u_in[e, a]
@@ -749,8 +759,8 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
     n_units = len(u_nf)
     # the working arrays (track_scratch)
     (bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo, v_hi,
-     used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, d_lo, d_hi, d_wlo, d_whi, ue_lo, ue_hi,
-     near, u_lo, u_hi, rc, f, tq, Tz, P,
+     used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo, ue_hi,
+     near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P,
      r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
      l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work) = work
     for step in range(start, stop):
@@ -834,8 +844,9 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 if abs(V[ma, j]) > D_CUT * big:
                     v_lo[ma] = min(v_lo[ma], j)
                     v_hi[ma] = j
-        # (each row of D is written where its terms can be non-zero: the columns its modes
-        # reach, and the inputs on its rail line within reach, found through their units)
+        # D = D_rail + U V: its modal term is kept as the product (V = S^-1 U_T^T, each mode's
+        # row cut at D_CUT of its largest); its rail term is written where it can be non-zero,
+        # the inputs on the row's rail line within reach, found through their units
         for k in range(3 * w):
             for j in range(d_wlo[k], d_whi[k] + 1):
                 D[k, j] = 0.0
@@ -860,16 +871,9 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 lo, hi = w, -1
                 for a in range(n_act[i]):
                     lo, hi = min(lo, v_lo[act[i, a]]), max(hi, v_hi[act[i, a]])
+                m_lo[i], m_hi[i] = lo, hi
                 li = in_line[i]
-                for d in range(3):  # the modal term: zero to D_CUT beyond lo..hi
-                    k = d * w + i
-                    for a in range(n_act[i]):
-                        mode = act[i, a]
-                        u_im = U[d, i, mode]
-                        if u_im != 0.0:
-                            for j in range(lo, hi + 1):
-                                D[k, j] += u_im * V[mode, j]
-                wlo, whi = lo, hi
+                wlo, whi = w, -1
                 if li >= 0:  # the rail term: A_tt^-1 between the two inputs' DOFs
                     for tn in range(n_near):
                         e2 = near[tn]
@@ -941,15 +945,14 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 p0[ia] = s
         # -- (I - Gc D) c = Gc (B y + D p0): the matrix (fixed within the step), banded in the
         # inputs' order (D_CUT): each unit's rows reach the columns its inputs' rows of D reach
-        _row_extents(D, D_CUT, d_wlo, d_whi, d_lo, d_hi)
         kl, ku = np.int64(0), np.int64(0)  # (not literals: one signature of band_lu)
         for e in range(n_units):
             lo, hi = w, -1
             for b in range(u_nr[e]):
                 ib = u_in[e, b]
-                lo, hi = min(lo, ib), max(hi, ib)
+                lo, hi = min(lo, ib, m_lo[ib]), max(hi, ib, m_hi[ib])
                 for d in range(3):
-                    lo, hi = min(lo, d_lo[d * w + ib]), max(hi, d_hi[d * w + ib])
+                    lo, hi = min(lo, d_wlo[d * w + ib]), max(hi, d_whi[d * w + ib])
             u_lo[e], u_hi[e] = lo, hi
             for b in range(u_nr[e]):
                 ib = u_in[e, b]
@@ -957,20 +960,41 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
         banded = kl + ku < banded_below * w  # (else LAPACK's dense LU is the faster)
         for e in range(n_units):
             nr = u_nr[e]
+            n_um = 0  # the modes of the unit's inputs
+            for b in range(nr):
+                ib = u_in[e, b]
+                for a in range(n_act[ib]):
+                    mode = act[ib, a]
+                    if used[mode] == 0:
+                        used[mode] = 1
+                        umode[n_um] = mode
+                        n_um += 1
+            for a in range(n_um):
+                used[umode[a]] = 0
             for a in range(nr):
                 ia = u_in[e, a]
                 j0, j1 = (max(0, ia - kl), min(w - 1, ia + kl + ku)) if banded else (0, w - 1)
                 for j in range(j0, j1 + 1):
                     E[ia, j] = 0.0
-                for b in range(nr):  # (row by row of D, where it is written: contiguous)
+                for um in range(n_um):
+                    gu[um] = 0.0
+                for b in range(nr):  # G_c D_rail row by row of D, where it is written
                     ib = u_in[e, b]
                     for d in range(3):
                         gd = Gc[ia, d * w + ib]
                         if gd == 0.0:
                             continue
                         k = d * w + ib
-                        for j in range(max(d_wlo[k], u_lo[e]), min(d_whi[k], u_hi[e]) + 1):
+                        for j in range(d_wlo[k], d_whi[k] + 1):
                             E[ia, j] -= gd * D[k, j]
+                        for um in range(n_um):
+                            gu[um] += gd * U[d, ib, umode[um]]
+                for um in range(n_um):  # (G_c U) V over each mode's reach
+                    mode = umode[um]
+                    gt = gu[um]
+                    if gt != 0.0:
+                        for j in range(v_lo[mode], v_hi[mode] + 1):
+                            E[ia, j] -= gt * V[mode, j]
                 E[ia, ia] += 1.0
         if banded:
             if not band_lu(E, w, kl, ku, bpiv):
@@ -1007,11 +1031,17 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                             for b in range(nc):
                                 s += l_E[e, a, b] * LC[e, b]
                             p0[u_in[e, a]] += s
-            for k in range(3 * w):  # B y + D p0, then rc = Gc (B y + D p0)
-                t = By[k]
-                for j in range(d_lo[k], d_hi[k] + 1):
-                    t += D[k, j] * p0[j]
-                Byp[k] = t
+            _modal_product(V, v_lo, v_hi, union, nu, p0, vp)  # B y + D p0, then
+            for d in range(3):                                # rc = Gc (B y + D p0)
+                for i in range(w):
+                    k = d * w + i
+                    t = By[k]
+                    for j in range(d_wlo[k], d_whi[k] + 1):
+                        t += D[k, j] * p0[j]
+                    for a in range(n_act[i]):
+                        mode = act[i, a]
+                        t += U[d, i, mode] * vp[mode]
+                    Byp[k] = t
             for e in range(n_units):
                 nr = u_nr[e]
                 for a in range(nr):
@@ -1035,16 +1065,17 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
             # Newton's corrections with its rails free (track_law); the step is solved again
             # until every residual is within the tolerance
             settled = True
+            _modal_product(V, v_lo, v_hi, union, nu, f, vf)
             for e in range(n_units):
                 nw = l_nw[e]
                 if nw == 0:
                     continue
-                _law_state(e, w, c0, c1, c4, c5, u_nf[e], u_nr[e], u_dof[e], u_in, By, D, d_lo,
-                           d_hi, f, r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua, l_oc, l_ou, l_ov,
-                           N_OBS * nw, l_rl, l_rdl, l_u1, l_ud1, l_obs0)
+                _law_state(e, w, c0, c1, c4, c5, u_nf[e], u_nr[e], u_dof[e], u_in, By, D, d_wlo,
+                           d_whi, U, n_act, act, vf, f, r0, rd0, ra0, in_vx, hu, Sx, u, ud, ua,
+                           l_oc, l_ou, l_ov, N_OBS * nw, l_rl, l_rdl, l_u1, l_ud1, l_obs0)
                 if jac_done[e] == 0:
-                    _law_jacobian(e, w, u_nr[e], N_OBS * nw, N_CORR * nw, u_in, D, Gc, l_E,
-                                  l_Jo, l_K, l_Jt)
+                    _law_jacobian(e, w, u_nr[e], N_OBS * nw, N_CORR * nw, u_in, D, U, n_act, act,
+                                  V, Gc, l_E, l_Jo, l_K, l_Jt)
                     jac_done[e] = 1
                 tol_e = law_tol * l_scale[e]
                 res0, its = solve_unit(nw, l_obs0, l_Jt[e], l_par[e], l_tread[e],
