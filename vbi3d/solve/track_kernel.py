@@ -699,12 +699,13 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, U, n_act, act, V, Gc, l_E, l_Jo, l_
         for a in range(nr):
             ia = u_in[e, a]
             for b in range(nr):
-                ib = u_in[e, b]
-                s = D[d * w + ia, ib]
-                for q in range(n_act[ia]):
-                    mode = act[ia, q]
-                    s += U[d, ia, mode] * V[mode, ib]
-                Dl[d * nr + a, b] = s
+                Dl[d * nr + a, b] = D[d * w + ia, u_in[e, b]]
+            for q in range(n_act[ia]):  # (along V's rows: a unit's inputs are neighbours)
+                mode = act[ia, q]
+                u_m = U[d, ia, mode]
+                if u_m != 0.0:
+                    for b in range(nr):
+                        Dl[d * nr + a, b] += u_m * V[mode, u_in[e, b]]
     Ml = np.zeros((nr, nr))
     for a in range(nr):
         ia = u_in[e, a]
