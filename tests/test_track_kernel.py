@@ -256,3 +256,17 @@ def test_the_banded_force_solve_is_the_dense_one(monkeypatch):
         scale = np.abs(y).max()
         assert scale > 0.0
         np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * scale)
+
+
+def test_the_compile_message_reads_the_loop_a_run_takes():
+    """`vbi3d run` says it compiles when the loop it will run is not yet compiled or cached:
+    for a run on track structures the track loop's functions, else the point loop's (a stale
+    point loop must not announce a track run's compile, nor a cached one hide it)."""
+    from vbi3d.solve import track_kernel  # noqa: F401  (lists the track loop's functions)
+    from vbi3d.solve.compiled import jit
+
+    track, point = jit._loop(True), jit._loop(False)
+    assert track and point
+    assert all(f.py_func.__module__ == "vbi3d.solve.track_kernel" for f in track)
+    assert not any(f.py_func.__module__ == "vbi3d.solve.track_kernel" for f in point)
+    assert "_kernel" in {f.py_func.__name__ for f in track}

@@ -43,7 +43,7 @@ def _run(sc, progress: bool) -> Result:
     system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
     for w in system.warnings:
         warnings.warn(w, stacklevel=3)
-    bar = _Progress(system.n_steps - 1) if progress else None
+    bar = _Progress(system.n_steps - 1, track=system.structure is not None) if progress else None
     try:
         raw = integrate(system, bar)
     except StepFailure as exc:
@@ -60,15 +60,18 @@ class _Progress:
     a one-off compilation of the loop is said as such, with its duration, not shown as a bar
     standing at 0 %."""
 
-    def __init__(self, total: int, every: int = 200):
+    def __init__(self, total: int, every: int = 200, track: bool = False):
         from vbi3d.solve import kernel
 
+        if track:
+            from vbi3d.solve import track_kernel  # noqa: F401  (lists the track loop's functions)
         self.total, self.every, self.bar = total, every, None
         self.t0 = time.perf_counter()
-        self.compiling = kernel.AVAILABLE and not kernel.compiled_ready()
+        self.compiling = kernel.AVAILABLE and not kernel.compiled_ready(track)
         if self.compiling:
             print("vbi3d: compiling the time-step loop (once after an install or upgrade, "
-                  f"15-40 s; cached in {kernel.cache_dir()})...", file=sys.stderr, flush=True)
+                  f"15-40 s; cached in {kernel.cache_dir(track)})...", file=sys.stderr,
+                  flush=True)
 
     def __call__(self, step: int) -> None:
         if self.bar is None:

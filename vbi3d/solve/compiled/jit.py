@@ -35,22 +35,29 @@ def _njit(fn=None, **options):
 _COMPILED = []  # the compiled functions, for compiled_ready()
 
 
-def compiled_ready() -> bool:
-    """Whether the compiled functions are loaded in this process or current in numba's cache
-    on disk (next to their sources, or in the user's cache directory where that is read-only):
-    False when the next run will compile them, once after an install or an upgrade."""
+def compiled_ready(track: bool = False) -> bool:
+    """Whether the compiled functions of a loop (the point loop's; with ``track``, the track
+    loop's) are loaded in this process or current in numba's cache on disk (next to their
+    sources, or in the user's cache directory where that is read-only): False when the next
+    run will compile them, once after an install or an upgrade."""
     try:
-        return all(f.signatures or f._cache._cache_file._load_index() for f in _COMPILED)
+        return all(f.signatures or f._cache._cache_file._load_index() for f in _loop(track))
     except Exception:  # numba's cache layout is private: if it changed, say "compiling"
         return False
 
 
-def cache_dir() -> str:
-    """Where numba caches the compiled functions."""
+def cache_dir(track: bool = False) -> str:
+    """Where numba caches the compiled functions of a loop (as :func:`compiled_ready`)."""
     try:
-        return str(_COMPILED[0]._cache._cache_path)
+        return str(_loop(track)[0]._cache._cache_path)
     except Exception:
         return "numba's cache"
+
+
+def _loop(track: bool) -> list:
+    """The compiled functions of a loop: the track loop's (:mod:`vbi3d.solve.track_kernel`,
+    listed once it is imported), or all the others (the point loop's)."""
+    return [f for f in _COMPILED if (f.py_func.__module__ == "vbi3d.solve.track_kernel") == track]
 
 
 def cache_paths() -> list[str]:
