@@ -489,8 +489,8 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
         bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
         v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo,
         ue_hi, near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc,
-        hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A,
-        l_work)
+        hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0,
+        l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work)
 
 
 # -- the step loop -----------------------------------------------------------------------
@@ -590,6 +590,19 @@ def _zget(Zb, ip, p, q):
     if b - a >= Zb.shape[1]:
         return 0.0
     return Zb[a, b - a]
+
+
+@_njit
+def _add_modes(i, n_act, act, used, out, n):
+    """Input i's modes not yet marked in ``used`` appended to out[n:] and marked; returns the
+    new count (the caller clears the marks of out[:count] when its list is done)."""
+    for a in range(n_act[i]):
+        mode = act[i, a]
+        if used[mode] == 0:
+            used[mode] = 1
+            out[n] = mode
+            n += 1
+    return n
 
 
 @_njit
@@ -764,6 +777,9 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
      near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P,
      r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
      l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work) = work
+    reach_max = 0  # (the farthest two inputs on one rail line interact, in elements)
+    for li in range(len(reach)):
+        reach_max = max(reach_max, reach[li])
     for step in range(start, stop):
         x = x_all[step]
         # -- rows of the inputs at their new positions
@@ -798,12 +814,9 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
         # -- U = B_t W - B_q on each input's modes
         nu = 0
         for i in range(w):
+            nu = _add_modes(i, n_act, act, used, union, nu)
             for a in range(n_act[i]):
                 mode = act[i, a]
-                if used[mode] == 0:
-                    used[mode] = 1
-                    union[nu] = mode
-                    nu += 1
                 if in_line[i] >= 0:
                     for d in range(3):
                         s = 0.0
@@ -851,9 +864,6 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
         for k in range(3 * w):
             for j in range(d_wlo[k], d_whi[k] + 1):
                 D[k, j] = 0.0
-        reach_max = 0
-        for li in range(len(reach)):
-            reach_max = max(reach_max, reach[li])
         for e in range(n_units):  # the rail elements each unit's inputs are on
             lo, hi = 1 << 62, -(1 << 62)
             for b in range(u_nr[e]):
@@ -963,13 +973,7 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
             nr = u_nr[e]
             n_um = 0  # the modes of the unit's inputs
             for b in range(nr):
-                ib = u_in[e, b]
-                for a in range(n_act[ib]):
-                    mode = act[ib, a]
-                    if used[mode] == 0:
-                        used[mode] = 1
-                        umode[n_um] = mode
-                        n_um += 1
+                n_um = _add_modes(u_in[e, b], n_act, act, used, umode, n_um)
             for a in range(n_um):
                 used[umode[a]] = 0
             for a in range(nr):
@@ -1239,7 +1243,7 @@ def pack_track(system, solver) -> dict:
         Ut, perm = np.ones((0, 1)), np.zeros(0, dtype=np.int64)
     iperm = np.empty_like(perm)
     iperm[perm] = np.arange(len(perm))
-    arr.update(Ut=Ut, LR=sweep_rows(Ut), inv_d=1.0 / Ut[:, -1] if nt else np.zeros(0), perm=perm,
+    arr.update(LR=sweep_rows(Ut), inv_d=1.0 / Ut[:, -1] if nt else np.zeros(0), perm=perm,
                iperm=iperm, blocks=solver.blocks)
     arr["aq"] = _csr_arrays(sp.csr_matrix(solver.A_tq.T))
     arr["Sinv"] = np.ascontiguousarray(scipy.linalg.lu_solve(solver.S, np.eye(m)))
@@ -1335,7 +1339,7 @@ def _units(system) -> dict:
     for e, unit in enumerate(units):
         _unit_into(out, e, unit)
     owned = np.sort(np.concatenate([u.inputs for u in units] + [np.zeros(0, dtype=int)]))
-    if not np.array_equal(owned, np.arange(system.n_inputs)):  # (the loop finds D's columns by unit)
+    if not np.array_equal(owned, np.arange(system.n_inputs)):  # (D's columns found by unit)
         raise ValueError("the compiled track loop needs every rail input in exactly one unit")
     contact = system.analysis.interaction == "vbi"
     rows = [(e, j, c) for e, unit in enumerate(units) if contact
@@ -1473,8 +1477,8 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
         work = track_scratch(nt, m, len(arr["in_line"]), len(u), len(arr["u_nf"]), arr["LR"],
                              arr["Kinv"], arr["l_E"], arr["l_Jo"])
         code, at = _kernel(
-            step, stop, c, nt, m, *arr["mc"], arr["LR"], arr["inv_d"],
-            arr["perm"], arr["iperm"], arr["blocks"], arr["Zb"], *arr["aq"], arr["Sinv"], arr["W"],
+            step, stop, c, nt, m, *arr["mc"], arr["LR"], arr["inv_d"], arr["perm"],
+            arr["iperm"], arr["blocks"], arr["Zb"], *arr["aq"], arr["Sinv"], arr["W"],
             arr["in_line"], arr["in_track"], arr["in_sign"], arr["in_cls"], arr["in_vx"],
             arr["reach"], arr["l_off"], arr["l_nn"], arr["l_x0"], arr["l_le"],
             arr["e_ptr"], arr["s_ptr"], arr["s_act"], arr["c_x0"], arr["c_len"],
