@@ -62,8 +62,19 @@ The law, per wheel:
   beta), saturated at mu N_f; a flange wheel pressed by Y against the face with T = mu N_f
   at Y/Q = (tan beta - mu) / (1 + mu tan beta) (Nadal 1908) is the limit of its balance.
 
-A lifted tread (``tread`` False) has no tread correction: its linear contact is out of the
-condensed matrices already; its flange still acts.
+Lifting, two ways:
+
+* a wheel whose linear contact forces are all observations (PAR_SEPARATES: the normal spring
+  and damper, a lateral spring PAR_KY on gap_y, and creep forces that are Fx, Fy) is lifted
+  by the law itself: where the normal force N = (delta/G)^(3/2) - c_z delta' (k_z delta -
+  c_z delta' for G = 0) is not positive, the correction is minus the linear contact's forces
+  (k_z gap_z + c_z gap_z', k_y gap_y, -Fx, -Fy), so the wheel carries none: the step loops
+  then keep its contact closed in the condensed matrices and never condense it open, and
+  the lift is solved within the step like any other state of the law;
+* otherwise (a spin creep moment, the linear contact model) the loops condense the lifted
+  wheel's contacts out of the matrices (``tread`` False): no tread correction.
+
+The flange acts either way.
 """
 
 from __future__ import annotations
@@ -77,7 +88,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
-__all__ = ["hertz", "she_scale", "saturate", "flange", "flange_constants", "wheel_law",
+__all__ = ["hertz", "lifted_by_law", "she_scale", "saturate", "flange", "flange_constants", "wheel_law",
            "solve_unit", "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR", "N_CORR"]
 
 # observations of one wheel (rows of the vehicle state)
@@ -92,7 +103,9 @@ PAR_KF = 4  # flange lateral stiffness [N/m]; 0: no flange
 PAR_CLEARANCE = 5  # flangeway clearance [m]
 PAR_ANGLE = 6  # flange angle beta [rad]
 PAR_COT = 7  # 1 / tan beta (flange_constants: the law's test of flange contact needs no tan)
-N_PAR = 8
+PAR_KY = 8  # linear lateral stiffness of the contact in the condensed matrices [N/m]
+PAR_SEPARATES = 9  # 1: the law lifts the wheel itself (its tread is never condensed open)
+N_PAR = 10
 # corrections of one wheel: forces on the wheel along its contact rows
 CORR_Z, CORR_Y, CORR_X = 0, 1, 2
 N_CORR = 3
@@ -110,6 +123,17 @@ def hertz(delta, G):
         return 0.0, 0.0
     root = math.sqrt(delta / G)
     return delta / G * root, 1.5 / G * root
+
+
+@_jit
+def lifted_by_law(gap, rate, k, c, G):
+    """Whether a wheel that the law lifts (PAR_SEPARATES) is off the rail: no compression
+    (``gap`` >= 0 [m]) or no pressing normal force, Hertz's (or k delta for G = 0) minus the
+    contact damper's c ``rate`` [N]."""
+    if gap >= 0.0:
+        return True
+    elastic = hertz(-gap, G)[0] if G > 0.0 else -k * gap
+    return elastic - c * rate <= 0.0
 
 
 @_jit
@@ -215,18 +239,33 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
             normal, dn_dgz = kz * delta, -kz
         normal -= cz * rz
         dn_drz = -cz
-        if normal < 0.0:
+        separates = par[i, PAR_SEPARATES] != 0.0
+        if normal <= 0.0 or (separates and delta <= 0.0):  # (lifted_by_law's test)
             normal, dn_dgz, dn_drz = 0.0, 0.0, 0.0
+            if separates:
+                # the wheel leaves the rail: the correction takes away every force of its
+                # linear contact (normal spring and damper, lateral spring, creep below)
+                c[co + CORR_Z] = kz * gz + cz * rz
+                J[co + CORR_Z, OBS_GAP_Z] = kz
+                J[co + CORR_Z, OBS_RATE_Z] = cz
+                ky = par[i, PAR_KY]
+                c[co + CORR_Y] = ky * gy
+                J[co + CORR_Y, OBS_GAP_Y] = ky
+                if mu == 0.0:  # (with friction the creep saturates at mu 0 = 0 below)
+                    c[co + CORR_X] = -fx
+                    c[co + CORR_Y] -= fy
+                    J[co + CORR_X, OBS_FX] = -1.0
+                    J[co + CORR_Y, OBS_FY] = -1.0
         if mu > 0.0:
             # work[0:8]: the saturated pair and its derivatives
             _saturate_at(fx, fy, mu * normal, work, 0)
             # correction F_sat - F_lin along the longitudinal and lateral rows
             c[co + CORR_X] = work[0] - fx
-            c[co + CORR_Y] = work[1] - fy
+            c[co + CORR_Y] += work[1] - fy
             J[co + CORR_X, OBS_FX] = work[2] - 1.0
             J[co + CORR_X, OBS_FY] = work[3]
             J[co + CORR_Y, OBS_FX] = work[4]
-            J[co + CORR_Y, OBS_FY] = work[5] - 1.0
+            J[co + CORR_Y, OBS_FY] = work[5] - 1.0  # (c, J of CORR_Y zero unless lifted)
             J[co + CORR_X, OBS_GAP_Z] = work[6] * mu * dn_dgz
             J[co + CORR_X, OBS_RATE_Z] = work[6] * mu * dn_drz
             J[co + CORR_Y, OBS_GAP_Z] = work[7] * mu * dn_dgz

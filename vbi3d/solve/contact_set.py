@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbi3d.solve.contact_law import hertz
+from vbi3d.solve.contact_law import hertz, lifted_by_law
 from vbi3d.solve.system import condense
+from vbi3d.solve.wheels import separated
 
-__all__ = ["update_contacts", "law_failed", "law_failure"]
+__all__ = ["update_contacts", "record_contacts", "law_failed", "law_failure"]
 
 
 def update_contacts(unit, u1, ud1, r, rd, system) -> bool:
@@ -21,8 +22,9 @@ def update_contacts(unit, u1, ud1, r, rd, system) -> bool:
     full_v = np.concatenate([ud1[unit.dofs], rd[unit.inputs]])
     open_now = set(unit.open_mask)
     new_open = set(open_now)
+    by_law = separated(model)
     for j, c in enumerate(model.contacts):
-        if not c.one_sided:
+        if not c.one_sided or j in by_law:
             continue
         gap = c.w @ full_u
         # the force the contact carries (or would carry) now; with contact damping a wheel
@@ -42,6 +44,22 @@ def update_contacts(unit, u1, ud1, r, rd, system) -> bool:
         condense(unit, system.newmark, system.analysis.interaction, tuple(sorted(new_open)))
         return True
     return False
+
+
+def record_contacts(h, step: int, unit, u, ud, r, rd) -> None:
+    """A unit's contacts at ``step`` into the history ``h``: each gap [m] (wheel - rail,
+    negative in compression) and whether the wheel is lifted, condensed open or lifted by the
+    law.  ``u``, ``ud`` the vehicles' state, ``r``, ``rd`` the rail inputs' motion."""
+    model = unit.model
+    full_u = np.concatenate([u[unit.dofs], r[unit.inputs]])
+    full_v = np.concatenate([ud[unit.dofs], rd[unit.inputs]])
+    by_law = separated(model)
+    for j, c in enumerate(model.contacts):
+        i = unit.inputs[model.contact_inputs[j]]
+        gap = c.w @ full_u
+        h.gap[step, i] = gap
+        h.lifted[step, i] = j in unit.open_mask or (
+            j in by_law and lifted_by_law(gap, c.w @ full_v, c.k, c.c, c.hertz_G))
 
 
 def law_failure(system, step: int) -> str:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vbi3d.solve.contact_law import accept_law_change
-from vbi3d.solve.contact_set import law_failed, update_contacts
+from vbi3d.solve.contact_set import law_failed, record_contacts, update_contacts
 from vbi3d.solve.divergence import mode_scales, stop_if_bad
 from vbi3d.solve.kernel import error_estimate
 from vbi3d.solve.shapes import rail_shapes
@@ -242,12 +242,7 @@ def _integrate_numpy(system: CoupledSystem, h: RawHistory, progress=None) -> Raw
         h.P[step] = P
         h.iterations[step] = iterations
         for unit in contact_units:
-            model = unit.model
-            full = np.concatenate([u[unit.dofs], r_tot[unit.inputs]])
-            for j, c in enumerate(model.contacts):
-                i = unit.inputs[model.contact_inputs[j]]
-                h.gap[step, i] = c.w @ full
-                h.lifted[step, i] = j in unit.open_mask
+            record_contacts(h, step, unit, u, ud, r_tot, rd_tot)
         h.steps_done = step + 1
         if (step % 100 == 0 or step == n - 1) and stop_if_bad(system, h, max(1, step - 99),
                                                               step + 1, scales):

@@ -47,14 +47,15 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from vbi3d.solve.contact_law import N_CORR, N_OBS, N_PAR, hertz, solve_unit
+from vbi3d.solve.contact_law import N_CORR, N_OBS, N_PAR, hertz, lifted_by_law, solve_unit
 from vbi3d.solve.kernel import _njit, numba
 from vbi3d.solve.track_law import track_law
-from vbi3d.solve.wheels import MAX_LAW_PASSES, MAX_NEWTON, law_tolerance, wheel_laws
+from vbi3d.solve.wheels import MAX_LAW_PASSES, MAX_NEWTON, law_tolerance, separated, wheel_laws
 
 __all__ = ["pack_track", "run_track_compiled", "inverse_band", "AVAILABLE"]
 
 FINISHED, CONTACT_CHANGED, LAW_FAILED, SINGULAR = 0, 1, 2, 3
+LIFTED_BY_LAW = 2  # k_one of a contact the law lifts (contact_law, "Lifting"); 1: one-sided
 
 W_CUT = 1e-14
 """Entries of W below this fraction of their mode's largest are taken as zero."""
@@ -1163,7 +1164,10 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 vel += k_wr[j, b] * rd_t[ib]
             hgap[step, k_in[j]] = gap
             want_open[j] = k_open[j]
-            if k_one[j]:
+            hlift[step, k_in[j]] = k_open[j] != 0
+            if k_one[j] == LIFTED_BY_LAW:  # (its contact stays closed in the unit's matrices)
+                hlift[step, k_in[j]] = lifted_by_law(gap, vel, k_k[j], k_c[j], k_G[j])
+            elif k_one[j]:
                 # (Hertz's force where the contact is nonlinear and pressed: engine's rule)
                 force = (hertz(-gap, k_G[j])[0] if k_G[j] > 0.0 and gap < 0.0
                          else -k_k[j] * gap) - k_c[j] * vel
@@ -1195,8 +1199,6 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
         for i in range(w):
             hP[step, i] = P[i]
             hrail[step, i] = r_t[i]
-        for j in range(len(k_unit)):
-            hlift[step, k_in[j]] = k_open[j] != 0
         hit[step] = passes
     return FINISHED, stop
 
@@ -1356,7 +1358,7 @@ def _units(system) -> dict:
         wv = np.asarray(c.w, dtype=float).ravel()
         out["k_unit"][q] = e
         out["k_in"][q] = unit.inputs[unit.model.contact_inputs[j]]
-        out["k_one"][q] = int(c.one_sided)
+        out["k_one"][q] = LIFTED_BY_LAW if j in separated(unit.model) else int(c.one_sided)
         out["k_k"][q], out["k_c"][q], out["k_G"][q] = c.k, c.c, c.hertz_G
         out["k_wf"][q, :nf] = wv[:nf]
         out["k_wr"][q, :len(wv) - nf] = wv[nf:]

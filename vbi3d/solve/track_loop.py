@@ -42,7 +42,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
-from vbi3d.solve.contact_set import law_failed, update_contacts
+from vbi3d.solve.contact_set import law_failed, record_contacts, update_contacts
 from vbi3d.solve.system import unit_history
 from vbi3d.solve.track_law import track_jacobian, track_law
 from vbi3d.solve.track_layout import input_rows
@@ -262,12 +262,7 @@ def _integrate(system, h, progress):
         h.P[step] = P
         h.iterations[step] = passes  # (linear solves of the step: law passes)
         for unit in contact_units:
-            model = unit.model
-            full = np.concatenate([u[unit.dofs], r_tot[unit.inputs]])
-            for j, cont in enumerate(model.contacts):
-                i = unit.inputs[model.contact_inputs[j]]
-                h.gap[step, i] = cont.w @ full
-                h.lifted[step, i] = j in unit.open_mask
+            record_contacts(h, step, unit, u, ud, r_tot, rd_tot)
         if h.rail is not None:
             h.rail[step] = r_tot
         h.steps_done = step + 1

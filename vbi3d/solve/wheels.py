@@ -24,7 +24,7 @@ import numpy as np
 
 from vbi3d.solve import contact_law as law
 
-__all__ = ["WheelLaws", "wheel_laws", "unit_law", "solve_law", "law_pass", "corrected_loads",
+__all__ = ["WheelLaws", "wheel_laws", "separated", "unit_law", "solve_law", "law_pass", "corrected_loads",
            "static_corrections", "law_tolerance", "Scratch"]
 
 
@@ -49,6 +49,9 @@ class WheelLaws:
         (n_wheels, N_PAR) constants of the law.
     scale : float
         Force scale of the residual test: the largest static wheel load [N].
+    separated : frozenset
+        The indices in ``model.contacts`` of the vertical contacts whose wheels the law lifts
+        itself (``PAR_SEPARATES``): the loops never condense them open.
     """
 
     n_wheels: int
@@ -58,6 +61,7 @@ class WheelLaws:
     Ov: np.ndarray
     par: np.ndarray
     scale: float
+    separated: frozenset = frozenset()
     obs_cols: np.ndarray = None
     obs_u: np.ndarray = None
     obs_v: np.ndarray = None
@@ -132,9 +136,16 @@ def _build(model):
         par[i, law.PAR_KZ] = cz.k
         par[i, law.PAR_CZ] = cz.c
         par[i, law.PAR_G] = cz.hertz_G
+        # the law lifts the wheel where it observes every force of the wheel's linear contacts
+        # (no spin creep moment, no damper across the rail but the creep's, no third contact)
+        par[i, law.PAR_SEPARATES] = float(cz.one_sided and sum(
+            (d.axle, d.side) == (cz.axle, cz.side) for d in contacts) == 1 + (jy is not None))
         if jy is None:
             continue
         cy = contacts[jy]
+        par[i, law.PAR_KY] = cy.k
+        if not abs(cy.c - cy.creep_c) <= 1e-12 * abs(cy.c):
+            par[i, law.PAR_SEPARATES] = 0.0
         W[z + law.CORR_Y] = cy.w
         Ou[o + law.OBS_GAP_Y] = cy.w
         # the linear creep forces on the wheel: the lateral slip damper and the rolling
@@ -149,6 +160,7 @@ def _build(model):
                 row = law.OBS_FX
                 W[z + law.CORR_X] = t.force_row
             else:
+                par[i, law.PAR_SEPARATES] = 0.0  # (a lifted wheel would keep it)
                 continue  # spin moments: not saturated
             Ou[o + row] -= t.f * t.displacement_row
             Ov[o + row] -= t.f / speed * t.velocity_row
@@ -158,8 +170,16 @@ def _build(model):
         par[i, law.PAR_ANGLE] = cy.flange_angle
     law.flange_constants(par)
     static = np.abs(model.static_rail_forces()) if model.n_dofs else np.zeros(1)
+    separated = frozenset(j for i, (j, _) in enumerate(wheels) if par[i, law.PAR_SEPARATES])
     return WheelLaws(nw, np.array([j for j, _ in wheels], dtype=np.int64), W, Ou, Ov, par,
-                     max(float(static.max(initial=0.0)), 1e3))
+                     max(float(static.max(initial=0.0)), 1e3), separated)
+
+
+def separated(model) -> frozenset:
+    """The contacts of a model whose wheels the nonlinear law lifts itself
+    (:mod:`vbi3d.solve.contact_law`, "Lifting"): never condensed open."""
+    laws = wheel_laws(model)
+    return laws.separated if laws is not None else frozenset()
 
 
 def unit_law(unit, c1: float):

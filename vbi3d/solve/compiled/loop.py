@@ -33,6 +33,7 @@ from vbi3d.solve.contact_law import (
     _solve_in_place,
     accept_law_change,
     hertz,
+    lifted_by_law,
     solve_unit,
 )
 from vbi3d.solve.wheels import MAX_LAW_PASSES, MAX_NEWTON
@@ -82,7 +83,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     u_lane, g_tab, g_start, g_units = lanes.u_lane, lanes.g_tab, lanes.g_start, lanes.g_units
     c_fi, c_fv, c_ri, c_rv = contacts.c_fi, contacts.c_fv, contacts.c_ri, contacts.c_rv
     c_k, c_c, c_G, c_one = contacts.c_k, contacts.c_c, contacts.c_G, contacts.c_one
-    c_open, c_input = contacts.c_open, contacts.c_input
+    c_open, c_input, c_law = contacts.c_open, contacts.c_input, contacts.c_law
     has_law, law_tol, l_nw, l_off, l_scale, LC = (laws.has_law, laws.law_tol, laws.l_nw,
                                                   laws.l_off, laws.l_scale, laws.LC)
     l_D, l_E, l_Jo, l_oc, l_ou, l_ov = (laws.l_D, laws.l_E, laws.l_Jo, laws.l_oc, laws.l_ou,
@@ -387,7 +388,16 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
             for a in range(c_ri.shape[1]):
                 gap += c_rv[cc, a] * r[c_ri[cc, a]]
             GAP[step, c_input[cc]] = gap
-            if c_one[cc]:
+            if c_law[cc]:  # the law lifts the wheel: its contact stays closed in the tables
+                gv = 0.0
+                if c_c[cc] != 0.0:
+                    for a in range(c_fi.shape[1]):
+                        gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
+                    for a in range(c_ri.shape[1]):
+                        gv += c_rv[cc, a] * rd[c_ri[cc, a]]
+                if lifted_by_law(gap, gv, c_k[cc], c_c[cc], c_G[cc]):
+                    LIFT[step, c_input[cc]] = True
+            elif c_one[cc]:
                 # the force it carries (or would carry): an open contact closes only when the
                 # wheel is below the rail and the force would push (with contact damping a
                 # wheel leaving the rail fast would pull), a closed one opens when it pulls

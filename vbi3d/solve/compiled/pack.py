@@ -18,7 +18,7 @@ import numpy as np
 
 from vbi3d.solve.compiled.unit_tables import _Tables
 from vbi3d.solve.contact_law import N_CORR
-from vbi3d.solve.wheels import wheel_laws
+from vbi3d.solve.wheels import separated, wheel_laws
 
 
 def _track_arrays(system):
@@ -234,6 +234,8 @@ def pack(system) -> dict:
         c_c=np.array([c.c for _, _, c in contacts], dtype=float),
         c_G=np.array([c.hertz_G for _, _, c in contacts], dtype=float),
         c_one=np.array([c.one_sided for _, _, c in contacts], dtype=np.bool_),
+        c_law=np.array([j in separated(units[e].model) for e, j, _ in contacts],
+                       dtype=np.bool_),
         c_open=np.zeros(nC, dtype=np.int64),
         c_index=[(e, j) for e, j, _ in contacts],
     )

@@ -116,6 +116,7 @@ class Contacts(NamedTuple):
     c_c: np.ndarray  # (nC,) damping c [N s/m]
     c_G: np.ndarray  # (nC,) Hertz constant G (0: linear)
     c_one: np.ndarray  # (nC,) one-sided: may open
+    c_law: np.ndarray  # (nC,) lifted by the nonlinear law instead (contact_law, "Lifting")
     c_open: np.ndarray  # (nC,) 1 while open (the contact set of the tables)
     c_input: np.ndarray  # (nC,) the input whose columns of GAP and LIFT record it
 
