@@ -180,9 +180,12 @@ def _par(*, G=G_HERTZ, mu=0.36, kf=1.5e7):
 
 
 DELTA0 = G_HERTZ * Q0 ** (2 / 3)  # the static compression at Q0 [m]
-# (gap_z, rate_z, gap_y, Fx, Fy): tread only, below and beyond saturation; on the flange
-# (either side), pressed and climbing; the tread lifted with the flange on
+# (gap_z, rate_z, gap_y, Fx, Fy, spin): tread only, below and beyond saturation; on the flange
+# (either side), pressed and climbing; the tread lifted with the flange on; above the rail and
+# approaching it with the tread closed in the matrices (the law lifts it where it separates)
 STATES = [
+    ((2e-4, -0.01, 1e-3, 4e3, -6e3, 2e3), True),
+    ((-DELTA0, 0.01, 1e-3, 4e3, -6e3, 2e3), True),
     ((-DELTA0, 0.01, 1e-3, 4e3, -6e3), True),
     ((-1.3 * DELTA0, -0.02, -2e-3, -3e4, 9e4), True),
     ((-0.5 * DELTA0, 0.0, 6.5e-3, 1e3, 2e4), True),
@@ -194,19 +197,36 @@ STATES = [
 
 
 def _law(obs, par, tread):
+    """c, J of one wheel; ``obs`` without its spin moment (the last) read as 0."""
     c, J, work = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS)), np.zeros(18)
-    law.wheel_law(np.asarray(obs, dtype=float), par, tread, c, J, work)
+    full = np.zeros(law.N_OBS)
+    full[:len(obs)] = obs
+    law.wheel_law(full, par, tread, c, J, work)
     return c, J
 
 
+def _rows(*wheels):
+    """The observations of wheels, each given from its first (the rest 0), end to end."""
+    out = np.zeros(law.N_OBS * len(wheels))
+    for i, obs in enumerate(wheels):
+        out[law.N_OBS * i:law.N_OBS * i + len(obs)] = obs
+    return out
+
+
+@pytest.mark.parametrize("separates", [0.0, 1.0])
 @pytest.mark.parametrize("obs, tread", STATES)
-def test_wheel_law_jacobian_against_central_differences(obs, tread):
+def test_wheel_law_jacobian_against_central_differences(obs, tread, separates):
     """J = dc/dobs of wheel_law by central differences in each observation (steps 1e-6 of
     each one's scale: 1e-10 m on gaps, 1e-8 m/s on the rate, 1e-1 N on forces; truncation and
-    round-off below 1e-6 relative; the tolerance 1e-5 entrywise)."""
+    round-off below 1e-6 relative; the tolerance 1e-5 entrywise), with the law lifting the
+    wheel itself and not (contact_law, "Lifting")."""
     par = _par()
+    par[law.PAR_KY] = 5e3
+    par[law.PAR_CZ] = 1e4
+    par[law.PAR_SEPARATES] = separates
+    obs = list(obs) + [0.0] * (law.N_OBS - len(obs))
     c, J = _law(obs, par, tread)
-    steps = [1e-10, 1e-8, 1e-10, 1e-1, 1e-1]
+    steps = [1e-10, 1e-8, 1e-10, 1e-1, 1e-1, 1e-1]
     fd = np.empty_like(J)
     for b, h in enumerate(steps):
         plus, minus = list(obs), list(obs)
@@ -242,8 +262,7 @@ def test_solve_unit_finds_the_fixed_point_of_the_law():
     rng = np.random.default_rng(7)
     nw = 2
     par = np.array([_par(), _par()])
-    obs0 = np.array([-1.1 * DELTA0, 0.01, 6.2e-3, 2e3, 1.5e4,
-                     -0.9 * DELTA0, -0.01, -1e-3, -4e3, 3e4])
+    obs0 = _rows([-1.1 * DELTA0, 0.01, 6.2e-3, 2e3, 1.5e4], [-0.9 * DELTA0, -0.01, -1e-3, -4e3, 3e4])
     # the wheel's own compliance dominates (a wheel on its Hertz spring), the rest couples
     Jo = np.zeros((law.N_OBS * nw, law.N_CORR * nw))
     for i in range(nw):
@@ -279,8 +298,7 @@ def test_solve_unit_with_strongly_coupled_wheels_takes_the_whole_matrix(grouped)
     (1e-6 N)."""
     nw = 2
     par = np.array([_par(), _par()])
-    obs0 = np.array([-1.1 * DELTA0, 0.0, 1e-3, 0.0, 3e4,
-                     -0.9 * DELTA0, 0.0, -1e-3, 0.0, -3e4])
+    obs0 = _rows([-1.1 * DELTA0, 0.0, 1e-3, 0.0, 3e4], [-0.9 * DELTA0, 0.0, -1e-3, 0.0, -3e4])
     Jo = np.zeros((law.N_OBS * nw, law.N_CORR * nw))
     for i in range(nw):
         o, c, other = law.N_OBS * i, law.N_CORR * i, law.N_CORR * (1 - i)
@@ -366,7 +384,7 @@ def _pressed_wheel(yq: float, creep: float, t_ramp=0.5, t_hold=0.2, dt=4e-5):
     for k in range(int(round((t_ramp + t_hold) / dt))):
         Y = yq * Q0 * min(k * dt / t_ramp, 1.0)
         tread = gz < 0.0
-        obs[:] = (gz, vz, gy, 0.0, creep)
+        obs[:5] = (gz, vz, gy, 0.0, creep)
         law.wheel_law(obs, par, tread, c, J, work)
         fz, fy = -Q0 + c[law.CORR_Z], Y - cy * vy + c[law.CORR_Y]
         if tread:  # the linear tread contact (the condensed matrices' part)
@@ -602,11 +620,12 @@ def test_solve_unit_reports_a_singular_newton_matrix_as_not_converged():
     _, J = _law((-delta, 0.0, 0.0, 0.0, 0.0), par[0], True)
     Jo = np.zeros((law.N_OBS, law.N_CORR))
     Jo[law.OBS_GAP_Z, law.CORR_Z] = 1.0 / J[law.CORR_Z, law.OBS_GAP_Z]
-    obs0 = np.array([-delta, 0.0, 0.0, 0.0, 0.0])
+    obs0 = _rows([-delta])
     dc = np.zeros(law.N_CORR)
     _, its = law.solve_unit(1, obs0, Jo, par, np.ones(1, dtype=np.bool_), np.arange(2),
-                            np.zeros(3), dc, 1e-6, 30, np.zeros(5), np.zeros(3),
-                            np.zeros((3, 5)), np.zeros((3, 3)), np.zeros(3), np.zeros(18))
+                            np.zeros(3), dc, 1e-6, 30, np.zeros(law.N_OBS), np.zeros(3),
+                            np.zeros((3, law.N_OBS)), np.zeros((3, 3)), np.zeros(3),
+                            np.zeros(18))
     assert its == 30 and np.all(np.isfinite(dc))
 
 

@@ -7,12 +7,10 @@ loops condense the lifted wheel's contacts out and redo the step.  The two solve
 equations (the contact force max(0, Hertz - damper) at the end of each step), so on a run whose
 wheels lift hundreds of times they must give the same histories; the law's way is tested
 against the condensing one here, in every loop, with the law's own lifting switched off by
-clearing PAR_SEPARATES.
+``wheels.LAW_LIFTS``.
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 import pytest
@@ -27,15 +25,16 @@ BOX = {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 6.0, "Iy_m4": 1.04, "Iz_m4": 19.6
        "J_m4": 4.67, "mass_kg_per_m": 15000.0, "polar_mass_kgm2_per_m": 1.35e5}
 
 
-def rough(structure, steps):
-    """The KTX power car at 150 km/h over a 24 m span on the FRA class 6 semi-periodic
-    profile with its sleeper-step harmonics: the wheels lift in most steps."""
+def rough(structure, steps, model="ktx-power-car", yaw=False):
+    """A car (the KTX power car; ``yaw``: its wheelsets yaw, with Kalker's rolling and spin
+    creep) at 150 km/h over a 24 m span on the FRA class 6 semi-periodic profile with its
+    sleeper-step harmonics: the wheels lift in most steps."""
     sc = Scenario.from_dict({
         "bridge": {"n_modes": 6, "damping_ratio": 0.02,
                    "beam": {"spans_m": [24.0], "elements_per_span": 8, "section": BOX}},
         "track": [{"name": "T1", "structure": structure}],
-        "train": [{"model": "ktx-power-car", "track": "T1", "speed_kmh": 150.0,
-                   "parameters": {"wheelsets": "dofs", "wheelset_yaw": False}}],
+        "train": [{"model": model, "track": "T1", "speed_kmh": 150.0,
+                   "parameters": {"wheelsets": "dofs", "wheelset_yaw": yaw}}],
         "irregularity": {"kind": "fra-semi-periodic", "fra_class": 6, "seed": 1,
                          "n_sleeper": 2},
         "analysis": {"dimension": "3d", "dt_s": 2e-4, "free_vibration_s": 0.0,
@@ -50,52 +49,50 @@ def rough(structure, steps):
 
 @pytest.fixture
 def condensed_lifts(monkeypatch):
-    """Wheel laws that leave lifting to the loops' condensation."""
-    build = wheels._build
-
-    def without(model):
-        laws = build(model)
-        if laws is not None:
-            laws.par[:, law.PAR_SEPARATES] = 0.0
-            laws = dataclasses.replace(laws, separated=frozenset())
-        return laws
-
+    """Wheel laws that leave lifting to the loops' condensation (``wheels.LAW_LIFTS``)."""
     wheels._BY_MODEL.clear()
-    monkeypatch.setattr(wheels, "_build", without)
+    monkeypatch.setattr(wheels, "LAW_LIFTS", False)
     yield
     wheels._BY_MODEL.clear()
 
 
-def test_the_law_lifts_every_wheel_of_the_car():
-    system = rough("none", 2)
+@pytest.mark.parametrize("yaw", [False, True])
+def test_the_law_lifts_every_wheel_of_the_car(yaw):
+    """Every wheel of the car, with or without yawing wheelsets: each rolling creep term is
+    observed, the spin moments as forces along the longitudinal row (whose generalised force
+    is the wheelset's yaw over the wheel's lever)."""
+    system = rough("none", 2, yaw=yaw)
     model = system.units[0].model
+    assert (len(model.rolling) > 0) == yaw
     laws = wheels.wheel_laws(model)
     vertical = {j for j, c in enumerate(model.contacts) if c.direction == "z"}
     assert laws.separated == vertical and len(vertical) == 8
     assert (laws.par[:, law.PAR_SEPARATES] == 1.0).all()
+    assert (np.abs(laws.Ov[law.OBS_SPIN::law.N_OBS]).max(axis=1) > 0).all() == yaw
     lateral = [c.k for c in model.contacts if c.direction == "y"]
     assert np.array_equal(laws.par[:, law.PAR_KY], lateral) and min(lateral) > 0.0
 
 
 def test_a_lifted_wheel_carries_nothing():
     """The law's correction of a wheel above the rail is minus its linear contact's forces
-    (normal spring and damper, lateral spring, creep), with or without friction; pressed, it
-    is the law's of a wheel that does not separate (Hertz minus the linear spring)."""
+    (normal spring and damper, lateral spring, creep, spin moment), with or without friction;
+    pressed, it is the law's of a wheel that does not separate (Hertz minus the linear spring,
+    the creep saturated, the spin moment linear)."""
     kz, cz, ky = 1.3e9, 2.0e4, 5.0e3
     for mu in (0.0, 0.3):
         par = np.zeros((1, law.N_PAR))
         par[0, [law.PAR_KZ, law.PAR_CZ, law.PAR_G, law.PAR_MU, law.PAR_KY,
                 law.PAR_SEPARATES]] = kz, cz, 4.5e-8, mu, ky, 1.0
         c, J, work = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS)), np.zeros(18)
-        gz, rz, gy, fx, fy = 2e-4, -0.01, 1e-3, 300.0, -800.0  # above the rail, approaching
-        law.wheel_law(np.array([gz, rz, gy, fx, fy]), par[0], True, c, J, work)
+        gz, rz, gy, fx, fy, spin = 2e-4, -0.01, 1e-3, 300.0, -800.0, 150.0  # above the rail
+        law.wheel_law(np.array([gz, rz, gy, fx, fy, spin]), par[0], True, c, J, work)
         linear_z = -kz * gz - cz * rz  # the linear contact's forces on the wheel
         linear_y = -ky * gy + fy
         assert c[law.CORR_Z] == pytest.approx(-linear_z, rel=1e-14)
         assert c[law.CORR_Y] == pytest.approx(-linear_y, rel=1e-14)
-        assert c[law.CORR_X] == pytest.approx(-fx, rel=1e-14)
+        assert c[law.CORR_X] == pytest.approx(-fx - spin, rel=1e-14)
         assert law.lifted_by_law(gz, rz, kz, cz, 4.5e-8)
-        pressed = np.array([-1e-4, 0.0, gy, fx, fy])
+        pressed = np.array([-1e-4, 0.0, gy, fx, fy, spin])
         law.wheel_law(pressed, par[0], True, c, J, work)
         par[0, law.PAR_SEPARATES] = 0.0
         c2 = np.zeros(law.N_CORR)
@@ -104,10 +101,11 @@ def test_a_lifted_wheel_carries_nothing():
         assert not law.lifted_by_law(-1e-4, 0.0, kz, cz, 4.5e-8)
 
 
-@pytest.mark.parametrize("structure, compiled, steps", [("none", True, 900),
-                                                        ("none", False, 900),
-                                                        ("zhai-2004-ballasted", True, 2500)])
-def test_lifting_by_the_law_is_lifting_by_condensation(structure, compiled, steps, request):
+@pytest.mark.parametrize("structure, compiled, steps, yaw", [
+    ("none", True, 900, False), ("none", False, 900, False), ("none", True, 900, True),
+    ("zhai-2004-ballasted", True, 2500, False), ("zhai-2004-ballasted", True, 2500, True)])
+def test_lifting_by_the_law_is_lifting_by_condensation(structure, compiled, steps, yaw,
+                                                       request):
     """The same rough run, the law lifting the wheels and the loops condensing them open:
     the same lifted samples (65 changes of the lifted set in 900 steps on point contacts, 475
     in 2,500 on the track), and the same histories.  The two stop Newton's method at the law's
@@ -115,11 +113,12 @@ def test_lifting_by_the_law_is_lifting_by_condensation(structure, compiled, step
     contacts amplifies about tenfold every 100 steps: within 900 steps to 1.5e-5 of the
     largest force and 1.5e-7 of the largest motion (the tolerances below allow 3x that; from
     ~1,000 steps on the two runs part, as any two round-offs of this run would).  The track
-    structure filters the wheels' short waves: 3e-9 after 2,500 steps.  On the track only the
-    compiled loop: the NumPy one is held to it in test_track_kernel.py."""
-    by_law = integrate(rough(structure, steps), compiled=compiled)
+    structure filters the wheels' short waves: 3e-9 after 2,500 steps.  The same with yawing
+    wheelsets (their rolling and spin creep cancelled by the law, or condensed out).  On the
+    track only the compiled loop: the NumPy one is held to it in test_track_kernel.py."""
+    by_law = integrate(rough(structure, steps, yaw=yaw), compiled=compiled)
     request.getfixturevalue("condensed_lifts")
-    condensed = integrate(rough(structure, steps), compiled=compiled)
+    condensed = integrate(rough(structure, steps, yaw=yaw), compiled=compiled)
     assert by_law.status == condensed.status == "finished"
     changes = (np.diff(by_law.lifted.astype(int), axis=0) != 0).any(axis=1).sum()
     assert changes > 50 and by_law.lifted.any(axis=1).sum() > 350

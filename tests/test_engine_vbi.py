@@ -330,7 +330,9 @@ def test_lifted_wheel_carries_no_lateral_creep_force(reference_loop, contact_mod
     """With the rails swaying (kinematic hunting, 2 mm over 3 m) the creep contacts carry
     lateral force, except at a wheel that has lifted: no normal load, no creep force.  On the
     nonlinear contact a lifted wheel may still bear on its flange: the statement holds where
-    the wheel is within the flangeway clearance of the rail."""
+    the wheel is within the flangeway clearance of the rail.  The nonlinear law lifts the wheel
+    itself, taking its linear contact's forces away within Newton's tolerance (1e-10 of the
+    wheel load): zero to 1e-9 of the static wheel load."""
     res = _over_dip(0.010, hunting=2e-3, reference_loop=reference_loop,
                     contact_model=contact_model)
     lifted = res["contact/lifted"]
@@ -346,14 +348,16 @@ def test_lifted_wheel_carries_no_lateral_creep_force(reference_loop, contact_mod
         assert clearance > 0.0
         free = lifted & (np.abs(res["contact/lateral_gap"][:, cols]) < clearance)
         assert free.sum() > 0.5 * lifted.sum()
-    assert np.all(y[free] == 0.0) and np.all(res["contact/vertical"][free] == 0.0)
+    zero = 1e-9 * res["contact/static_vertical"].max()
+    assert np.abs(y[free]).max() <= zero and np.abs(res["contact/vertical"][free]).max() <= zero
 
 
 def test_wheel_lifts_over_a_deep_dip():
     """A 10 mm dip 2 m long at 200 km/h asks the rail to accelerate downwards at
     V^2 (D/2) (2 pi / lam)^2 = 152 m/s2 at its start, while a free wheelset can only fall at
     Q_axle / m_wheelset = 65 m/s2: the wheels lift, the result says so, and the contact force
-    is zero while a wheel is lifted and never tensile."""
+    is zero while a wheel is lifted (to 1e-9 of the static load: the nonlinear law lifts the
+    wheel itself, within Newton's tolerance) and never tensile."""
     car = _car27()
     res = _over_dip(0.010)
     lifted = res["contact/lifted"]
@@ -362,7 +366,7 @@ def test_wheel_lifts_over_a_deep_dip():
     x = res["contact/x"]
     gap = res["contact/gap"]
     assert lifted.any(axis=0).all()  # every wheel of the car lifts
-    assert np.all(q[lifted] == 0.0)
+    assert np.abs(q[lifted]).max() <= 1e-9 * q0.max()
     assert q.min() >= -1e-9 * q0.max()
     assert np.all(gap[lifted] >= 0.0)  # lifted: the wheel is above the rail
     # each wheel first lifts in the falling half of the dip (where the rail's downward

@@ -1,6 +1,7 @@
-"""The progress of a run that lifts wheels: each change of contact state returns to Python,
-where the bar hears how far the run is (not only at the end of a 500-step chunk, which such a
-run may not reach for minutes), and the steps it hears only grow."""
+"""The progress of a run whose wheels are condensed open as they lift (the linear contact;
+the nonlinear law lifts its wheels itself, within the step): each change of contact state
+returns to Python, where the bar hears how far the run is (not only at the end of a 500-step
+chunk, which such a run may not reach for minutes), and the steps it hears only grow."""
 
 import copy
 
@@ -16,7 +17,8 @@ BASE = {
     "bridge": {"n_modes": 6, "damping_ratio": 0.02,
                "beam": {"spans_m": [16.0], "elements_per_span": 8, "section": BOX}},
     "track": [{"name": "T1"}],
-    "train": [{"model": "ktx-power-car", "speed_kmh": 150.0}],
+    "train": [{"model": "ktx-power-car", "speed_kmh": 150.0,
+               "parameters": {"contact_model": "linear"}}],
     # sleeper-step harmonics: the wheels lift and land all the time
     "irregularity": {"kind": "fra-semi-periodic", "fra_class": 6, "seed": 1, "n_sleeper": 2},
     "analysis": {"dt_s": 2e-4, "approach_m": 4.0, "free_vibration_s": 0.0},

@@ -127,9 +127,13 @@ def test_lifted_wheel_carries_no_force():
         lifted = h.lifted[:, i]
         lifted_any |= lifted.any()
         assert np.abs(gy).max() < cy.flange_clearance  # the flanges stay off
-        assert np.all(Q[lifted] == 0.0) and np.all(Y[lifted] == 0.0)
+        # (the law lifts the wheel itself: its forces go within Newton's tolerance, 1e-10 of
+        # the wheel load)
+        zero = 1e-9 * Q.max()
+        assert np.abs(Q[lifted]).max(initial=0.0) <= zero
+        assert np.abs(Y[lifted]).max(initial=0.0) <= zero
         assert np.all(gz[lifted] >= 0.0)  # above the rail
-        assert Q.min() >= 0.0
+        assert Q.min() >= -zero
         landed |= (np.diff(lifted.astype(int)) < 0).any()
     assert lifted_any and landed
     assert h.iterations[1:].max() <= 2

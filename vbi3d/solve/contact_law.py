@@ -42,8 +42,10 @@ Signatures
 
 The wheel's observations are linear in the vehicle's state (rows over [free DOFs, rail
 inputs] of displacements and velocities): gap_z and gap_y the wheel - rail relative
-displacements (negative gap_z: compression), the rate of gap_z, and the *linear* creep forces
-Fx, Fy that the condensed matrices apply to the wheel (Kalker's, of the current creepages).
+displacements (negative gap_z: compression), the rate of gap_z, the *linear* creep forces
+Fx, Fy that the condensed matrices apply to the wheel (Kalker's, of the current creepages),
+and its linear spin creep moment as a force along the longitudinal row (the row's yaw of the
+wheelset: the moment over the wheel's lateral lever), which only a lifted wheel corrects.
 
 The law, per wheel:
 
@@ -65,13 +67,16 @@ The law, per wheel:
 Lifting, two ways:
 
 * a wheel whose linear contact forces are all observations (PAR_SEPARATES: the normal spring
-  and damper, a lateral spring PAR_KY on gap_y, and creep forces that are Fx, Fy) is lifted
+  and damper, a lateral spring PAR_KY on gap_y, creep forces that are Fx, Fy and a spin moment
+  along the longitudinal row) is lifted
   by the law itself: where the normal force N = (delta/G)^(3/2) - c_z delta' (k_z delta -
   c_z delta' for G = 0) is not positive, the correction is minus the linear contact's forces
-  (k_z gap_z + c_z gap_z', k_y gap_y, -Fx, -Fy), so the wheel carries none: the step loops
+  (k_z gap_z + c_z gap_z', k_y gap_y, -Fx, -Fy, the spin moment), so the wheel carries none:
+  the step loops
   then keep its contact closed in the condensed matrices and never condense it open, and
   the lift is solved within the step like any other state of the law;
-* otherwise (a spin creep moment, the linear contact model) the loops condense the lifted
+* otherwise (a wheelset with a longitudinal freedom, the linear contact model) the loops
+  condense the lifted
   wheel's contacts out of the matrices (``tread`` False): no tread correction.
 
 The flange acts either way.
@@ -88,12 +93,13 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
-__all__ = ["hertz", "lifted_by_law", "she_scale", "saturate", "flange", "flange_constants", "wheel_law",
-           "solve_unit", "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR", "N_CORR"]
+__all__ = ["hertz", "lifted_by_law", "she_scale", "saturate", "flange", "flange_constants",
+           "wheel_law", "solve_unit", "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR",
+           "N_CORR"]
 
 # observations of one wheel (rows of the vehicle state)
-OBS_GAP_Z, OBS_RATE_Z, OBS_GAP_Y, OBS_FX, OBS_FY = 0, 1, 2, 3, 4
-N_OBS = 5
+OBS_GAP_Z, OBS_RATE_Z, OBS_GAP_Y, OBS_FX, OBS_FY, OBS_SPIN = 0, 1, 2, 3, 4, 5
+N_OBS = 6
 # constants of one wheel
 PAR_KZ = 0  # linear vertical stiffness in the condensed matrices [N/m]
 PAR_CZ = 1  # vertical contact damping [N s/m]
@@ -239,10 +245,10 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
             normal, dn_dgz = kz * delta, -kz
         normal -= cz * rz
         dn_drz = -cz
-        separates = par[i, PAR_SEPARATES] != 0.0
-        if normal <= 0.0 or (separates and delta <= 0.0):  # (lifted_by_law's test)
+        off = par[i, PAR_SEPARATES] != 0.0 and (normal <= 0.0 or delta <= 0.0)
+        if normal <= 0.0 or off:  # (off: lifted_by_law's test)
             normal, dn_dgz, dn_drz = 0.0, 0.0, 0.0
-            if separates:
+            if off:
                 # the wheel leaves the rail: the correction takes away every force of its
                 # linear contact (normal spring and damper, lateral spring, creep below)
                 c[co + CORR_Z] = kz * gz + cz * rz
@@ -270,6 +276,9 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
             J[co + CORR_X, OBS_RATE_Z] = work[6] * mu * dn_drz
             J[co + CORR_Y, OBS_GAP_Z] = work[7] * mu * dn_dgz
             J[co + CORR_Y, OBS_RATE_Z] = work[7] * mu * dn_drz
+        if off:  # the spin moment, linear while the wheel presses
+            c[co + CORR_X] -= obs[o + OBS_SPIN]
+            J[co + CORR_X, OBS_SPIN] = -1.0
     kf = par[i, PAR_KF]
     if kf > 0.0:
         beta = par[i, PAR_ANGLE]

@@ -33,7 +33,8 @@ the modes, eqs. of :mod:`vbi3d.solve.track_solver`); what makes it cheap:
   its rails free from :mod:`vbi3d.solve.track_law`, computed once per step and unit);
 * vehicles enter through their condensed step matrices as in :mod:`vbi3d.solve.kernel`; the
   loop returns to Python when a one-sided contact opens or closes (the unit is condensed
-  again and the step redone) and at the end of a chunk (progress bar, Ctrl-C).
+  again and the step redone; a wheel the nonlinear law lifts itself stays closed,
+  :mod:`vbi3d.solve.contact_law` "Lifting") and at the end of a chunk (progress bar, Ctrl-C).
 
 The banded solves' length is that of the modelled track (the stretch the wheels cover plus
 margins), not the train's: with a short train on a long viaduct they dominate a step.

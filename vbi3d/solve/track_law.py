@@ -37,7 +37,7 @@ __all__ = ["track_law", "track_jacobian"]
 
 def track_law(unit, newmark, vx: np.ndarray):
     """(laws, D, E, Jo, tread, K, blocks) of a unit's current contact set, K = [K_0 K_1 K_2]
-    (5 n_wheels x 3 n_rail), or None without nonlinear contacts; ``vx`` [m/s] its inputs'
+    (N_OBS n_wheels x 3 n_rail), or None without nonlinear contacts; ``vx`` [m/s] its inputs'
     speeds.  Cached on the unit per contact set."""
     c0, c1, *_ = newmark.c
     base = unit_law(unit, c1)

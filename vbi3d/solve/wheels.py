@@ -24,8 +24,8 @@ import numpy as np
 
 from vbi3d.solve import contact_law as law
 
-__all__ = ["WheelLaws", "wheel_laws", "separated", "unit_law", "solve_law", "law_pass", "corrected_loads",
-           "static_corrections", "law_tolerance", "Scratch"]
+__all__ = ["WheelLaws", "wheel_laws", "separated", "unit_law", "solve_law", "law_pass",
+           "corrected_loads", "static_corrections", "law_tolerance", "Scratch"]
 
 
 @dataclass
@@ -40,11 +40,11 @@ class WheelLaws:
     W : numpy.ndarray
         (3 n_wheels, n + nr): the force rows of its corrections (z, y, x per wheel).
     Ou, Ov : numpy.ndarray
-        (5 n_wheels, n + nr): the observations' rows over displacements and velocities.
+        (N_OBS n_wheels, n + nr): the observations' rows over displacements and velocities.
     obs_cols, obs_u, obs_v : numpy.ndarray
         The same rows, sparse (a wheel's observations read two or three of the unit's
         freedoms): per row the columns of [u_f, r] (int64; padding: column 0) and the weights
-        of the displacements and of the velocities (padding: 0), (5 n_wheels, width).
+        of the displacements and of the velocities (padding: 0), (N_OBS n_wheels, width).
     par : numpy.ndarray
         (n_wheels, N_PAR) constants of the law.
     scale : float
@@ -93,6 +93,9 @@ def sparse_rows(Ou, Ov):
 _BY_MODEL: dict = {}
 
 
+LAW_LIFTS = True  # False: every lifted wheel is condensed open instead (to compare the two)
+
+
 def wheel_laws(model) -> WheelLaws | None:
     """The :class:`WheelLaws` of a model, or None when none of its contacts is nonlinear."""
     key = id(model)
@@ -138,7 +141,7 @@ def _build(model):
         par[i, law.PAR_G] = cz.hertz_G
         # the law lifts the wheel where it observes every force of the wheel's linear contacts
         # (no spin creep moment, no damper across the rail but the creep's, no third contact)
-        par[i, law.PAR_SEPARATES] = float(cz.one_sided and sum(
+        par[i, law.PAR_SEPARATES] = float(LAW_LIFTS and cz.one_sided and sum(
             (d.axle, d.side) == (cz.axle, cz.side) for d in contacts) == 1 + (jy is not None))
         if jy is None:
             continue
@@ -151,19 +154,26 @@ def _build(model):
         # the linear creep forces on the wheel: the lateral slip damper and the rolling
         # creep terms whose force acts along this wheel's lateral or longitudinal row
         Ov[o + law.OBS_FY] -= cy.creep_c * cy.w
-        for t in model.rolling:
-            if (t.axle, t.side) != (cz.axle, cz.side):
-                continue
+        terms = [t for t in model.rolling if (t.axle, t.side) == (cz.axle, cz.side)]
+        spin = []
+        for t in terms:
             if np.array_equal(t.force_row, cy.w):
-                row = law.OBS_FY
+                row, scale = law.OBS_FY, 1.0
             elif t.label.split(": ")[-1].startswith("f11"):
-                row = law.OBS_FX
+                row, scale = law.OBS_FX, 1.0
                 W[z + law.CORR_X] = t.force_row
             else:
-                par[i, law.PAR_SEPARATES] = 0.0  # (a lifted wheel would keep it)
-                continue  # spin moments: not saturated
-            Ou[o + row] -= t.f * t.displacement_row
-            Ov[o + row] -= t.f / speed * t.velocity_row
+                spin.append(t)  # spin moments: not saturated
+                continue
+            Ou[o + row] -= scale * t.f * t.displacement_row
+            Ov[o + row] -= scale * t.f / speed * t.velocity_row
+        for t in spin:  # observed for a lifted wheel, as forces along the longitudinal row
+            scale = _along(t.force_row, W[z + law.CORR_X])
+            if scale is None:  # (not a yaw of the row: a lifted wheel would keep it)
+                par[i, law.PAR_SEPARATES] = 0.0
+                continue
+            Ou[o + law.OBS_SPIN] -= scale * t.f * t.displacement_row
+            Ov[o + law.OBS_SPIN] -= scale * t.f / speed * t.velocity_row
         par[i, law.PAR_MU] = cy.friction
         par[i, law.PAR_KF] = cy.flange_k
         par[i, law.PAR_CLEARANCE] = cy.flange_clearance
@@ -173,6 +183,16 @@ def _build(model):
     separated = frozenset(j for i, (j, _) in enumerate(wheels) if par[i, law.PAR_SEPARATES])
     return WheelLaws(nw, np.array([j for j, _ in wheels], dtype=np.int64), W, Ou, Ov, par,
                      max(float(static.max(initial=0.0)), 1e3), separated)
+
+
+def _along(row: np.ndarray, base: np.ndarray) -> float | None:
+    """a with row = a base (a generalised force along ``row`` is a force a along ``base``),
+    or None when the two are not parallel."""
+    k = int(np.argmax(np.abs(base)))
+    if base[k] == 0.0:
+        return None
+    a = row[k] / base[k]
+    return float(a) if np.allclose(row, a * base, rtol=0.0, atol=1e-12 * abs(row[k])) else None
 
 
 def separated(model) -> frozenset:
