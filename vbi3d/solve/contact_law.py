@@ -393,12 +393,25 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
     previous = 0.0
     nb = blocks.shape[0] - 1
     for it in range(max_it):
-        for k in range(no):
-            acc = obs0[k]
-            if it > 0:
-                for b in range(nc):
-                    acc += Jo[k, b] * dc[b]
-            obs[k] = acc
+        if it == 0:
+            for k in range(no):
+                obs[k] = obs0[k]
+        else:
+            for i in range(nw):
+                o = N_OBS * i
+                for k in range(o, o + OBS_SPIN):
+                    acc = obs0[k]
+                    for b in range(nc):
+                        acc += Jo[k, b] * dc[b]
+                    obs[k] = acc
+                # the spin moment only where the law reads it: a wheel it lifts, lifted
+                k = o + OBS_SPIN
+                obs[k] = obs0[k]
+                if par[i, PAR_SEPARATES] != 0.0 and lifted_by_law(
+                        obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], par[i, PAR_KZ],
+                        par[i, PAR_CZ], par[i, PAR_G]):
+                    for b in range(nc):
+                        obs[k] += Jo[k, b] * dc[b]
         res = 0.0
         for i in range(nw):
             r0 = N_CORR * i
