@@ -61,6 +61,21 @@ LIFTED_BY_LAW = 2  # k_one of a contact the law lifts (contact_law, "Lifting"); 
 W_CUT = 1e-14
 """Entries of W below this fraction of their mode's largest are taken as zero."""
 
+ROUND_OFF = 1e-16
+"""Entries of a unit's rail-input matrices (H, and its law's E and K) below this fraction of
+their row's largest are taken as zero: below the round-off of the products that made them (a
+wheelset's response to a rail input three bodies away, through the step's inertia), and the
+loop skips zeros."""
+
+
+def _rows_cut(A: np.ndarray) -> np.ndarray:
+    """A copy of A (rows along its last axis) without the entries below ROUND_OFF of their
+    row's largest."""
+    A = np.array(A, dtype=float)
+    big = np.abs(A).max(axis=-1, keepdims=True)
+    A[np.abs(A) <= ROUND_OFF * big] = 0.0
+    return A
+
 
 # -- dense LU ------------------------------------------------------------------------------
 # The wheels' forces solve (I - G D) c = r once per law pass with the same matrix: LAPACK's
@@ -1419,9 +1434,9 @@ def _law_into(out, e, unit, system) -> None:
     for name in ("l_D", "l_E", "l_Jo", "l_K"):
         out[name][e] = 0.0
     out["l_D"][e, :n, :nc] = D
-    out["l_E"][e, :nr, :nc] = E
+    out["l_E"][e, :nr, :nc] = _rows_cut(E)
     out["l_Jo"][e, :no, :nc] = Jo
-    out["l_K"][e, :no, :3 * nr] = K
+    out["l_K"][e, :no, :3 * nr] = _rows_cut(K)
     out["l_tread"][e] = False
     out["l_tread"][e, :nw] = tread
     out["l_nb"][e] = len(blocks) - 1
@@ -1442,7 +1457,7 @@ def _unit_into(out, e, unit) -> None:
         out["Sx"][d, e] = 0.0
         out["Hx"][d, e] = 0.0
         out["Sx"][d, e, :nf, :nr] = unit.S[d]
-        out["Hx"][d, e, :nr, :nr] = unit.H[d]
+        out["Hx"][d, e, :nr, :nr] = _rows_cut(unit.H[d])
     for name in ("g_f", "g_r", "u_const"):
         a = np.asarray(getattr(unit, name), dtype=float).ravel()
         out[name][e] = 0.0
