@@ -147,3 +147,19 @@ def test_wheels_the_law_lifts_are_never_condensed(structure, monkeypatch, reques
     request.getfixturevalue("condensed_lifts")
     integrate(rough(structure, 2500), compiled=True)
     assert len(calls) > 100
+
+
+def test_a_wheel_the_law_lifts_is_written_with_no_load():
+    """Results and checks read a lifted wheel's load as zero, as when it is condensed open:
+    the law leaves its residual (1e-10 of the wheel load) on it, which the results write as 0,
+    so no wheel load is in tension and the summary's smallest Q/Q0 is 0, not -1e-13."""
+    from vbi3d.post.checks import check_result
+    from vbi3d.solve.result import build_result
+
+    system = rough("none", 900)
+    r = build_result(system, integrate(system, compiled=True))
+    q, lifted = r["contact/vertical"], r["contact/lifted"]
+    assert lifted.sum() > 350 and (q[lifted] == 0.0).mean() > 0.9
+    assert q.min() == 0.0 and r.summary()["min_wheel_load_ratio"] == 0.0
+    rows = {row.name: row for row in check_result(r).rows}
+    assert rows["wheel load in tension (lift)"].passed

@@ -11,6 +11,8 @@ Layout (every dataset carries a ``units`` attribute)::
     vehicles/<train>/<car>/displacement/<dof>  (n,)  [m or rad]; the unit group's attributes:
     vehicles/<train>/<car>/acceleration/<dof>  (n,)  name, train, position (see unit_ids)
     contact/vertical                       (n, wheels) wheel load on the rail, + downward [N]
+                                           (a lifted wheel's within 1e-6 of its static load
+                                           of zero: 0)
     contact/lateral                        (n, wheels) lateral force on the rail, + to the
                                            train's left [N] (3D only)
     contact/static_vertical, wheel_names (train1/car05/axle2.left.z), lifted, gap,
@@ -42,6 +44,7 @@ __all__ = ["Result", "load", "car_bodies", "provenance", "scenario_sha256", "uni
 _ROT = ("roll", "pitch", "yaw", "rx", "ry", "rz")
 _IMAGES = itertools.count()  # names of the in-memory files of to_hdf5
 _CAR_BODY = re.compile(r"^(body\d*)\.(x|y|z|roll|pitch|yaw)$")
+_LIFTED_ZERO = 1e-6  # a lifted wheel's load within this share of its static load is zero
 
 
 def car_bodies(vehicles: dict, _prefix: str = "") -> dict:
@@ -589,12 +592,17 @@ def build_result(system, raw, scenario=None) -> Result:
 
     load = cols(raw.P, iv)
     np.negative(load, out=load)
+    lifted = cols(raw.lifted, iv)
+    # a wheel the nonlinear law lifts carries its linear contact's force less the law's
+    # correction of it: zero to the law's tolerance (1e-10 of the wheel load), written as zero
+    # (the flange's share of a lifted wheel's load, where it bears, is far above 1e-6 Q0)
+    load[lifted & (np.abs(load) <= _LIFTED_ZERO * np.abs(static_all[vert]))] = 0.0
     contact = {
         "vertical": load,
         "static_vertical": -static_all[vert],
         "wheel_names": names_all[vert],
         "x": cols(system.x, iv),
-        "lifted": cols(raw.lifted, iv) | ((load < 0.0) & following[vert]),
+        "lifted": lifted | ((load < 0.0) & following[vert]),
         "gap": cols(raw.gap, iv),
         "rail_following": following[vert],
     }
