@@ -223,6 +223,26 @@ def flange_constants(par) -> None:
 
 
 @_jit
+def _lifted_at(obs, o, par, i, c, co, J):
+    """The tread rows of a wheel the law lifts (PAR_SEPARATES): the correction takes away
+    every force of its linear contact, normal spring and damper, lateral spring, creep forces
+    and spin moment, so the wheel carries none."""
+    for a in range(N_CORR):
+        for b in range(N_OBS):
+            J[co + a, b] = 0.0
+    kz, cz, ky = par[i, PAR_KZ], par[i, PAR_CZ], par[i, PAR_KY]
+    c[co + CORR_Z] = kz * obs[o + OBS_GAP_Z] + cz * obs[o + OBS_RATE_Z]
+    J[co + CORR_Z, OBS_GAP_Z] = kz
+    J[co + CORR_Z, OBS_RATE_Z] = cz
+    c[co + CORR_Y] = ky * obs[o + OBS_GAP_Y] - obs[o + OBS_FY]
+    J[co + CORR_Y, OBS_GAP_Y] = ky
+    J[co + CORR_Y, OBS_FY] = -1.0
+    c[co + CORR_X] = -obs[o + OBS_FX] - obs[o + OBS_SPIN]
+    J[co + CORR_X, OBS_FX] = -1.0
+    J[co + CORR_X, OBS_SPIN] = -1.0
+
+
+@_jit
 def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
     """:func:`wheel_law` of wheel ``i`` (row of ``par``) on obs[o:o + N_OBS], writing
     c[co:co + N_CORR] and the rows co:co + N_CORR of J."""
@@ -245,40 +265,24 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
             normal, dn_dgz = kz * delta, -kz
         normal -= cz * rz
         dn_drz = -cz
-        off = par[i, PAR_SEPARATES] != 0.0 and (normal <= 0.0 or delta <= 0.0)
-        if normal <= 0.0 or off:  # (off: lifted_by_law's test)
+        if normal < 0.0:
             normal, dn_dgz, dn_drz = 0.0, 0.0, 0.0
-            if off:
-                # the wheel leaves the rail: the correction takes away every force of its
-                # linear contact (normal spring and damper, lateral spring, creep below)
-                c[co + CORR_Z] = kz * gz + cz * rz
-                J[co + CORR_Z, OBS_GAP_Z] = kz
-                J[co + CORR_Z, OBS_RATE_Z] = cz
-                ky = par[i, PAR_KY]
-                c[co + CORR_Y] = ky * gy
-                J[co + CORR_Y, OBS_GAP_Y] = ky
-                if mu == 0.0:  # (with friction the creep saturates at mu 0 = 0 below)
-                    c[co + CORR_X] = -fx
-                    c[co + CORR_Y] -= fy
-                    J[co + CORR_X, OBS_FX] = -1.0
-                    J[co + CORR_Y, OBS_FY] = -1.0
         if mu > 0.0:
             # work[0:8]: the saturated pair and its derivatives
             _saturate_at(fx, fy, mu * normal, work, 0)
             # correction F_sat - F_lin along the longitudinal and lateral rows
             c[co + CORR_X] = work[0] - fx
-            c[co + CORR_Y] += work[1] - fy
+            c[co + CORR_Y] = work[1] - fy
             J[co + CORR_X, OBS_FX] = work[2] - 1.0
             J[co + CORR_X, OBS_FY] = work[3]
             J[co + CORR_Y, OBS_FX] = work[4]
-            J[co + CORR_Y, OBS_FY] = work[5] - 1.0  # (c, J of CORR_Y zero unless lifted)
+            J[co + CORR_Y, OBS_FY] = work[5] - 1.0
             J[co + CORR_X, OBS_GAP_Z] = work[6] * mu * dn_dgz
             J[co + CORR_X, OBS_RATE_Z] = work[6] * mu * dn_drz
             J[co + CORR_Y, OBS_GAP_Z] = work[7] * mu * dn_dgz
             J[co + CORR_Y, OBS_RATE_Z] = work[7] * mu * dn_drz
-        if off:  # the spin moment, linear while the wheel presses
-            c[co + CORR_X] -= obs[o + OBS_SPIN]
-            J[co + CORR_X, OBS_SPIN] = -1.0
+        if (normal <= 0.0 or delta <= 0.0) and par[i, PAR_SEPARATES] != 0.0:
+            _lifted_at(obs, o, par, i, c, co, J)  # (lifted_by_law's test)
     kf = par[i, PAR_KF]
     if kf > 0.0:
         beta = par[i, PAR_ANGLE]
@@ -393,25 +397,12 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
     previous = 0.0
     nb = blocks.shape[0] - 1
     for it in range(max_it):
-        if it == 0:
-            for k in range(no):
-                obs[k] = obs0[k]
-        else:
-            for i in range(nw):
-                o = N_OBS * i
-                for k in range(o, o + OBS_SPIN):
-                    acc = obs0[k]
-                    for b in range(nc):
-                        acc += Jo[k, b] * dc[b]
-                    obs[k] = acc
-                # the spin moment only where the law reads it: a wheel it lifts, lifted
-                k = o + OBS_SPIN
-                obs[k] = obs0[k]
-                if par[i, PAR_SEPARATES] != 0.0 and lifted_by_law(
-                        obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], par[i, PAR_KZ],
-                        par[i, PAR_CZ], par[i, PAR_G]):
-                    for b in range(nc):
-                        obs[k] += Jo[k, b] * dc[b]
+        for k in range(no):
+            acc = obs0[k]
+            if it > 0:
+                for b in range(nc):
+                    acc += Jo[k, b] * dc[b]
+            obs[k] = acc
         res = 0.0
         for i in range(nw):
             r0 = N_CORR * i
