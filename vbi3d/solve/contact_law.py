@@ -117,10 +117,13 @@ CORR_Z, CORR_Y, CORR_X = 0, 1, 2
 N_CORR = 3
 
 
-def _jit(fn):
+def _jit(fn=None, **options):
+    if fn is None:
+        return lambda f: _jit(f, **options)
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")(fn)
+    return numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy",
+                      **options)(fn)
 
 
 @_jit
@@ -242,7 +245,7 @@ def _lifted_at(obs, o, par, i, c, co, J):
     J[co + CORR_X, OBS_SPIN] = -1.0
 
 
-@_jit
+@_jit(inline="always")  # (into Newton's loop: as a call it cost solve_unit some 15 %)
 def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
     """:func:`wheel_law` of wheel ``i`` (row of ``par``) on obs[o:o + N_OBS], writing
     c[co:co + N_CORR] and the rows co:co + N_CORR of J."""
