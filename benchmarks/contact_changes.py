@@ -32,8 +32,7 @@ SCENARIO = Path(__file__).resolve().parents[1] / "examples" / "ktx_girder" / "kt
 
 
 def run(sc, law_lifts: bool) -> dict:
-    wheels.LAW_LIFTS = law_lifts
-    wheels._BY_MODEL.clear()  # (the wheel laws are cached per model)
+    wheels.LAW_LIFTS = law_lifts  # (the wheel laws are cached per model and this switch)
     calls = 0
     condense = system_module.condense
 
@@ -50,7 +49,6 @@ def run(sc, law_lifts: bool) -> dict:
     finally:
         system_module.condense = condense
         wheels.LAW_LIFTS = True
-        wheels._BY_MODEL.clear()
     s = r.summary()
     return {"way": "law" if law_lifts else "condense", "wall_s": round(wall, 2),
             "steps": len(r.time) - 1, "lifted_steps": int(s["wheel_lift_steps"]),

@@ -50,10 +50,7 @@ def rough(structure, steps, model="ktx-power-car", yaw=False):
 @pytest.fixture
 def condensed_lifts(monkeypatch):
     """Wheel laws that leave lifting to the loops' condensation (``wheels.LAW_LIFTS``)."""
-    wheels._BY_MODEL.clear()
     monkeypatch.setattr(wheels, "LAW_LIFTS", False)
-    yield
-    wheels._BY_MODEL.clear()
 
 
 @pytest.mark.parametrize("yaw", [False, True])

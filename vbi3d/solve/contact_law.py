@@ -13,6 +13,11 @@ Signatures
 ``hertz(delta, G) -> (P, dP_ddelta)``
     One-sided Hertz force P = (delta / G)^(3/2) [N] of the compression ``delta`` [m] (0 when
     delta <= 0) and its tangent [N/m]; G [m/N^(2/3)] the Hertz constant (Johnson 1985, sec. 4.2).
+``contact_force(gap, rate, k, c, G) -> force``
+    The force [N] a vertical contact carries or would carry on its wheel (the loops' test of
+    a contact that opens or closes).
+``lifted_by_law(gap, rate, k, c, G) -> bool``
+    Whether a wheel the law lifts itself is off the rail ("Lifting", below).
 ``she_scale(beta) -> (g, dg_dbeta)``
     Shen, Hedrick & Elkins (1983): the saturated resultant is mu N beta g(beta) for the linear
     resultant beta mu N; g = 1 - beta/3 + beta^2/27 below beta = 3, 1/beta beyond.
@@ -68,16 +73,15 @@ Lifting, two ways:
 
 * a wheel whose linear contact forces are all observations (PAR_SEPARATES: the normal spring
   and damper, a lateral spring PAR_KY on gap_y, creep forces that are Fx, Fy and a spin moment
-  along the longitudinal row) is lifted
-  by the law itself: where the normal force N = (delta/G)^(3/2) - c_z delta' (k_z delta -
-  c_z delta' for G = 0) is not positive, the correction is minus the linear contact's forces
-  (k_z gap_z + c_z gap_z', k_y gap_y, -Fx, -Fy, the spin moment), so the wheel carries none:
-  the step loops
-  then keep its contact closed in the condensed matrices and never condense it open, and
-  the lift is solved within the step like any other state of the law;
+  along the longitudinal row) is lifted by the law itself: where the normal force
+  N = (delta/G)^(3/2) - c_z delta' (k_z delta - c_z delta' for G = 0) is not positive, the
+  correction is minus the linear contact's forces (k_z gap_z + c_z gap_z', k_y gap_y, -Fx,
+  -Fy, the spin moment), so the wheel carries none: the step loops keep its contact closed in
+  the condensed matrices, never condense it open, and the lift is solved within the step like
+  any other state of the law;
 * otherwise (a wheelset with a longitudinal freedom, the linear contact model) the loops
-  condense the lifted
-  wheel's contacts out of the matrices (``tread`` False): no tread correction.
+  condense the lifted wheel's contacts out of the matrices (``tread`` False): no tread
+  correction.
 
 The flange acts either way.
 """
@@ -93,7 +97,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
-__all__ = ["hertz", "lifted_by_law", "she_scale", "saturate", "flange", "flange_constants",
+__all__ = ["hertz", "contact_force", "lifted_by_law", "she_scale", "saturate", "flange", "flange_constants",
            "wheel_law", "solve_unit", "wheel_blocks", "accept_law_change", "N_OBS", "N_PAR",
            "N_CORR"]
 
@@ -135,14 +139,20 @@ def hertz(delta, G):
 
 
 @_jit
+def contact_force(gap, rate, k, c, G):
+    """The force [N] a vertical contact carries, or would carry, on its wheel at ``gap`` [m]
+    (wheel - rail, negative in compression) and its ``rate`` [m/s]: the elastic part Hertz's
+    where the contact is nonlinear (G > 0) and pressed, else the linear spring's -k gap (a
+    wheel above the rail pulls on it), minus the contact damper's c rate."""
+    elastic = hertz(-gap, G)[0] if G > 0.0 and gap < 0.0 else -k * gap
+    return elastic - c * rate
+
+
+@_jit
 def lifted_by_law(gap, rate, k, c, G):
     """Whether a wheel that the law lifts (PAR_SEPARATES) is off the rail: no compression
-    (``gap`` >= 0 [m]) or no pressing normal force, Hertz's (or k delta for G = 0) minus the
-    contact damper's c ``rate`` [N]."""
-    if gap >= 0.0:
-        return True
-    elastic = hertz(-gap, G)[0] if G > 0.0 else -k * gap
-    return elastic - c * rate <= 0.0
+    (``gap`` >= 0 [m]) or no pressing :func:`contact_force`."""
+    return gap >= 0.0 or contact_force(gap, rate, k, c, G) <= 0.0
 
 
 @_jit

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbi3d.solve.contact_law import hertz, lifted_by_law
+from vbi3d.solve.contact_law import contact_force, lifted_by_law
 from vbi3d.solve.system import condense
 from vbi3d.solve.wheels import separated
 
@@ -29,11 +29,9 @@ def update_contacts(unit, u1, ud1, r, rd, system) -> bool:
         gap = c.w @ full_u
         # the force the contact carries (or would carry) now; with contact damping a wheel
         # below the rail but leaving it fast pulls: it stays open (closing on gap < 0 alone
-        # opened and closed it again and again, "contact set did not settle"); the elastic
-        # part is Hertz's where the contact is nonlinear and pressed (a wheel above the rail
-        # pulls on the linear spring: it opens)
-        elastic = hertz(-gap, c.hertz_G)[0] if c.hertz_G and gap < 0.0 else -c.k * gap
-        force_on_wheel = elastic - c.c * (c.w @ full_v)
+        # opened and closed it again and again, "contact set did not settle"); a wheel above
+        # the rail pulls on the linear spring: it opens
+        force_on_wheel = contact_force(gap, c.w @ full_v, c.k, c.c, c.hertz_G)
         if j in open_now:
             if gap < 0.0 and force_on_wheel > 0.0:
                 new_open.discard(j)

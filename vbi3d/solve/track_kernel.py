@@ -48,7 +48,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from vbi3d.solve.contact_law import N_CORR, N_OBS, N_PAR, hertz, lifted_by_law, solve_unit
+from vbi3d.solve.contact_law import N_CORR, N_OBS, N_PAR, contact_force, lifted_by_law, solve_unit
 from vbi3d.solve.kernel import _njit, numba
 from vbi3d.solve.track_law import track_law
 from vbi3d.solve.wheels import MAX_LAW_PASSES, MAX_NEWTON, law_tolerance, separated, wheel_laws
@@ -1184,9 +1184,7 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
             if k_one[j] == LIFTED_BY_LAW:  # (its contact stays closed in the unit's matrices)
                 hlift[step, k_in[j]] = lifted_by_law(gap, vel, k_k[j], k_c[j], k_G[j])
             elif k_one[j]:
-                # (Hertz's force where the contact is nonlinear and pressed: engine's rule)
-                force = (hertz(-gap, k_G[j])[0] if k_G[j] > 0.0 and gap < 0.0
-                         else -k_k[j] * gap) - k_c[j] * vel
+                force = contact_force(gap, vel, k_k[j], k_c[j], k_G[j])  # (engine's rule)
                 if k_open[j]:
                     if gap < 0.0 and force > 0.0:
                         want_open[j] = 0

@@ -98,7 +98,7 @@ LAW_LIFTS = True  # False: every lifted wheel is condensed open instead (to comp
 
 def wheel_laws(model) -> WheelLaws | None:
     """The :class:`WheelLaws` of a model, or None when none of its contacts is nonlinear."""
-    key = id(model)
+    key = (id(model), LAW_LIFTS)
     if key in _BY_MODEL and _BY_MODEL[key][0] is model:
         return _BY_MODEL[key][1]
     out = _build(model)
@@ -140,7 +140,8 @@ def _build(model):
         par[i, law.PAR_CZ] = cz.c
         par[i, law.PAR_G] = cz.hertz_G
         # the law lifts the wheel where it observes every force of the wheel's linear contacts
-        # (no spin creep moment, no damper across the rail but the creep's, no third contact)
+        # (no damper across the rail but the creep's, no third contact, its spin creep moment
+        # along the longitudinal row: below)
         par[i, law.PAR_SEPARATES] = float(LAW_LIFTS and cz.one_sided and sum(
             (d.axle, d.side) == (cz.axle, cz.side) for d in contacts) == 1 + (jy is not None))
         if jy is None:
@@ -158,15 +159,15 @@ def _build(model):
         spin = []
         for t in terms:
             if np.array_equal(t.force_row, cy.w):
-                row, scale = law.OBS_FY, 1.0
+                row = law.OBS_FY
             elif t.label.split(": ")[-1].startswith("f11"):
-                row, scale = law.OBS_FX, 1.0
+                row = law.OBS_FX
                 W[z + law.CORR_X] = t.force_row
             else:
                 spin.append(t)  # spin moments: not saturated
                 continue
-            Ou[o + row] -= scale * t.f * t.displacement_row
-            Ov[o + row] -= scale * t.f / speed * t.velocity_row
+            Ou[o + row] -= t.f * t.displacement_row
+            Ov[o + row] -= t.f / speed * t.velocity_row
         for t in spin:  # observed for a lifted wheel, as forces along the longitudinal row
             scale = _along(t.force_row, W[z + law.CORR_X])
             if scale is None:  # (not a yaw of the row: a lifted wheel would keep it)

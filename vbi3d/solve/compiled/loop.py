@@ -32,7 +32,7 @@ from vbi3d.solve.contact_law import (
     N_OBS,
     _solve_in_place,
     accept_law_change,
-    hertz,
+    contact_force,
     lifted_by_law,
     solve_unit,
 )
@@ -388,31 +388,22 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
             for a in range(c_ri.shape[1]):
                 gap += c_rv[cc, a] * r[c_ri[cc, a]]
             GAP[step, c_input[cc]] = gap
+            if not (c_law[cc] or c_one[cc]):
+                continue
+            gv = 0.0
+            if c_c[cc] != 0.0:  # (the gap's rate only where there is contact damping)
+                for a in range(c_fi.shape[1]):
+                    gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
+                for a in range(c_ri.shape[1]):
+                    gv += c_rv[cc, a] * rd[c_ri[cc, a]]
             if c_law[cc]:  # the law lifts the wheel: its contact stays closed in the tables
-                gv = 0.0
-                if c_c[cc] != 0.0:
-                    for a in range(c_fi.shape[1]):
-                        gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
-                    for a in range(c_ri.shape[1]):
-                        gv += c_rv[cc, a] * rd[c_ri[cc, a]]
                 if lifted_by_law(gap, gv, c_k[cc], c_c[cc], c_G[cc]):
                     LIFT[step, c_input[cc]] = True
-            elif c_one[cc]:
+            else:
                 # the force it carries (or would carry): an open contact closes only when the
                 # wheel is below the rail and the force would push (with contact damping a
                 # wheel leaving the rail fast would pull), a closed one opens when it pulls
-                # (the elastic part Hertz's where the contact is nonlinear: same sign)
-                # (Hertz's where the contact is nonlinear and pressed; a wheel above the rail
-                # pulls on the linear spring, so it opens)
-                force = (hertz(-gap, c_G[cc])[0] if c_G[cc] > 0.0 and gap < 0.0
-                         else -c_k[cc] * gap)
-                if c_c[cc] != 0.0:  # (the gap's rate only where there is contact damping)
-                    gv = 0.0
-                    for a in range(c_fi.shape[1]):
-                        gv += c_fv[cc, a] * ud1[c_fi[cc, a]]
-                    for a in range(c_ri.shape[1]):
-                        gv += c_rv[cc, a] * rd[c_ri[cc, a]]
-                    force -= c_c[cc] * gv
+                force = contact_force(gap, gv, c_k[cc], c_c[cc], c_G[cc])
                 flip = (gap < 0.0 and force > 0.0) if c_open[cc] else force < 0.0
                 if flip:
                     if not changed:  # (want_open: the contact set wanted, written on a change)
