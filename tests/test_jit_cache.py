@@ -54,3 +54,30 @@ def test_the_loop_modules_are_stamped_together(tmp_path, monkeypatch):
         (tmp_path / n).write_bytes(b"x")
     assert jit_cache.drop_stale_entries(str(tmp_path))
     assert [p.name for p in tmp_path.glob("*.nb*")] == ["other_module.f-10.py311.nbi"]
+
+
+def test_a_read_only_install_seeds_the_users_cache(tmp_path, monkeypatch):
+    """The entries a wheel carries beside the modules (compiled at build time) are copied
+    into the user's cache folder, which numba uses where the package folder is read-only,
+    when their stamp is current; entries of older sources are not."""
+    installed, user = tmp_path / "site" / "__pycache__", tmp_path / "user"
+    installed.mkdir(parents=True)
+    names = _entries(installed)
+    (installed / "vbi3d-loops.sha256").write_text(jit_cache._sources_digest() + "\n")
+    monkeypatch.setattr(jit_cache, "_DONE", [])
+    assert not jit_cache.drop_stale_entries(str(user), str(installed))  # nothing was there
+    loops = sorted(n for n in names if not n.startswith("other_module"))
+    assert sorted(p.name for p in user.glob("*.nb*")) == loops
+    assert (user / "vbi3d-loops.sha256").read_text() == (
+        installed / "vbi3d-loops.sha256").read_text()
+    # the sources change (a new version over the user's old cache): nothing stale is copied
+    other = tmp_path / "user2"
+    monkeypatch.setattr(jit_cache, "_DONE", [])
+    monkeypatch.setattr(jit_cache, "_sources_digest", lambda: "0" * 64)
+    jit_cache.drop_stale_entries(str(other), str(installed))
+    assert list(other.glob("*.nb*")) == []
+    # the installed folder is numba's own cache folder: left as it is
+    monkeypatch.setattr(jit_cache, "_DONE", [])
+    monkeypatch.setattr(jit_cache, "_sources_digest", lambda: "1" * 64)
+    jit_cache.drop_stale_entries(str(installed), str(installed))
+    assert sorted(p.name for p in installed.glob("*.nb*")) == ["other_module.f-10.py311.nbi"]

@@ -23,6 +23,7 @@ import warnings
 from vbi3d.cli import (
     check,
     compare,
+    compile,
     export,
     hslm,
     keys,
@@ -45,7 +46,7 @@ REPORT = ("this is a bug in vbi3d, not in the input: please report it on the vbi
 
 # The commands, in the order --help lists them.
 COMMANDS = (run, modes, models, track, tracks, sweep, hslm, check, plot, compare, report, view, export,
-            keys)
+            keys, compile)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,11 +8,17 @@ therefore stamped together: when the text of any of them differs from the stamp 
 directory, the cache entries of all of them there are removed before anything loads, and the
 next run compiles afresh (as after an install or an upgrade).  Numba keeps one cache
 directory per source folder (``solve/`` and ``solve/compiled/``): each has its own stamp.
+
+A wheel built by ``pip install .`` carries the loops compiled, in the ``__pycache__`` folders
+next to the modules (``setup.py``).  Where those folders are read-only (a package installed by
+another user), numba caches in the user's folder instead: the entries there are then taken
+from the installed folder when its stamp is current, so the first run does not compile.
 """
 
 from __future__ import annotations
 
 import hashlib
+import shutil
 from pathlib import Path
 
 __all__ = ["drop_stale_entries", "MODULES"]
@@ -39,28 +45,43 @@ def _sources_digest() -> str:
     return h.hexdigest()
 
 
-def drop_stale_entries(cache_path: str) -> bool:
+def _entries(folder: Path) -> list[Path]:
+    return [f for f in folder.iterdir()
+            if f.suffix in (".nbi", ".nbc") and f.name.split(".")[0] in _NAMES]
+
+
+def _current(folder: Path, digest: str) -> bool:
+    stamp = folder / _STAMP
+    return stamp.is_file() and stamp.read_text().strip() == digest
+
+
+def drop_stale_entries(cache_path: str, installed: str | None = None) -> bool:
     """Remove the loops' cache entries in ``cache_path`` (numba's cache directory of
     ``solve/`` or of ``solve/compiled/``) when their sources changed since they were cached;
-    True when some were removed.  Once per process; any failure (a read-only or vanished directory) leaves the cache as it
-    is: numba then compiles or loads as it would have."""
+    True when some were removed.  ``installed``: the ``__pycache__`` folder next to those
+    sources; when it is not ``cache_path`` and its entries are current, they replace the
+    stale ones.  Once per process; any failure (a read-only or vanished directory) leaves the
+    cache as it is: numba then compiles or loads as it would have."""
     if cache_path in _DONE:
         return False
     _DONE.append(cache_path)
     try:
         folder = Path(cache_path)
         digest = _sources_digest()
-        stamp = folder / _STAMP
-        if stamp.is_file() and stamp.read_text().strip() == digest:
+        if _current(folder, digest):
             return False
         removed = False
         if folder.is_dir():
-            for f in folder.iterdir():
-                if f.suffix in (".nbi", ".nbc") and f.name.split(".")[0] in _NAMES:
-                    f.unlink(missing_ok=True)
-                    removed = True
+            for f in _entries(folder):
+                f.unlink(missing_ok=True)
+                removed = True
         folder.mkdir(parents=True, exist_ok=True)
-        stamp.write_text(digest + "\n")
+        source = Path(installed) if installed else None
+        if source is not None and source.resolve() != folder.resolve() and source.is_dir() \
+                and _current(source, digest):
+            for f in _entries(source):
+                shutil.copy2(f, folder / f.name)
+        (folder / _STAMP).write_text(digest + "\n")
         return removed
     except OSError:
         return False

@@ -52,8 +52,17 @@ module (docs/kernel.md maps their arrays and structures to docs/theory.md):
 
 from __future__ import annotations
 
+import os
+
 from vbi3d.solve.compiled.driver import run_compiled
-from vbi3d.solve.compiled.jit import AVAILABLE, _njit, cache_dir, cache_paths, compiled_ready, numba
+from vbi3d.solve.compiled.jit import (
+    _COMPILED,
+    AVAILABLE,
+    _njit,
+    cache_dir,
+    compiled_ready,
+    numba,
+)
 from vbi3d.solve.compiled.loop import (
     CONTACT_CHANGED,
     FINISHED,
@@ -75,16 +84,18 @@ def _drop_stale_cache() -> None:
     # track_kernel.py imports this module's decorator): see jit_cache.  Here, after the
     # compiled modules are imported and before any of their functions is called or loaded.
     from vbi3d.solve.contact_law import hertz
-
-    paths = cache_paths()
-    try:
-        paths.append(str(hertz._cache._cache_path))  # (contact_law's and track_kernel's)
-    except AttributeError:  # no numba, or its private cache layout changed
-        pass
     from vbi3d.solve.jit_cache import drop_stale_entries
 
-    for path in dict.fromkeys(paths):
-        drop_stale_entries(path)
+    folders = {}  # numba's cache folder -> the __pycache__ beside the sources it caches
+    for f in (*_COMPILED, hertz):  # (hertz: contact_law's and track_kernel's folder)
+        try:
+            path = str(f._cache._cache_path)
+        except AttributeError:  # no numba, or its private cache layout changed
+            continue
+        folders.setdefault(path, os.path.join(os.path.dirname(f.py_func.__code__.co_filename),
+                                              "__pycache__"))
+    for path, installed in folders.items():
+        drop_stale_entries(path, installed)
 
 
 _drop_stale_cache()

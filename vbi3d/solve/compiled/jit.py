@@ -13,7 +13,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; the NumPy loop still works
     numba = None
 
-__all__ = ["AVAILABLE", "numba", "_njit", "compiled_ready", "cache_dir", "cache_paths"]
+__all__ = ["AVAILABLE", "numba", "_njit", "compiled_ready", "cache_dir"]
 
 AVAILABLE = numba is not None
 
@@ -58,16 +58,3 @@ def _loop(track: bool) -> list:
     """The compiled functions of a loop: the track loop's (:mod:`vbi3d.solve.track_kernel`,
     listed once it is imported), or all the others (the point loop's)."""
     return [f for f in _COMPILED if (f.py_func.__module__ == "vbi3d.solve.track_kernel") == track]
-
-
-def cache_paths() -> list[str]:
-    """The folders where numba caches the compiled functions (one per source folder)."""
-    out = []
-    for f in _COMPILED:
-        try:
-            path = str(f._cache._cache_path)
-        except AttributeError:  # numba's cache layout is private
-            continue
-        if path not in out:
-            out.append(path)
-    return out
