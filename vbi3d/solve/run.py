@@ -69,9 +69,9 @@ class _Progress:
         self.t0 = time.perf_counter()
         self.compiling = kernel.AVAILABLE and not kernel.compiled_ready(track)
         if self.compiling:
-            print("vbi3d: compiling the time-step loop (once after an install or upgrade, "
-                  f"15-40 s; cached in {kernel.cache_dir(track)})...", file=sys.stderr,
-                  flush=True)
+            print("vbi3d: compiling the time-step loop (once per install and CPU, 25-50 s; "
+                  f"cached in {kernel.cache_dir(track)}; `vbi3d compile` does it "
+                  "beforehand)...", file=sys.stderr, flush=True)
 
     def __call__(self, step: int) -> None:
         if self.bar is None:
