@@ -2,7 +2,7 @@
 
 The project is configured in pyproject.toml; this file only extends setuptools' ``build_py``.
 After the package is copied into the build folder, the loops are compiled there
-(:func:`vbi3d.solve.precompile.compile_loops`, in a separate interpreter), so that numba's
+(:func:`vbi3d.precompile.compile_loops`, in a separate interpreter), so that numba's
 cache lies in the wheel next to the modules, and the first run after ``pip install .`` does
 not wait for the compiler. Numba's cache holds code for the CPU and the numba version that
 built it: elsewhere the loops are compiled on their first use, as without it. An editable
@@ -33,7 +33,7 @@ class BuildWithCompiledLoops(build_py):
         t0 = time.perf_counter()
         done = subprocess.run(
             [sys.executable, "-c",
-             "from vbi3d.solve.precompile import compile_loops; compile_loops()"],
+             "from vbi3d.precompile import compile_loops; compile_loops()"],
             env=env, cwd=self.build_lib, capture_output=True, text=True)
         if done.returncode == 0:
             print(f"vbi3d: time-step loops compiled into the wheel "

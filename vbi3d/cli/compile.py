@@ -19,7 +19,7 @@ def register(subparsers) -> None:
 
 def _compile(args) -> int:
     from vbi3d.solve import kernel
-    from vbi3d.solve.precompile import compile_loops
+    from vbi3d.precompile import compile_loops
 
     done = compile_loops()
     for name, seconds in done.items():
