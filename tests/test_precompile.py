@@ -32,3 +32,9 @@ def test_the_compile_cases_run_each_loop():
     point, track = (Scenario.from_dict(_case(s)) for s in (False, True))
     assert point.tracks[0].structure is None and track.tracks[0].structure is not None
     assert set(compile_loops(point=False)) == {"track"}
+
+
+def test_without_numba_compile_says_so(capsys, monkeypatch):
+    monkeypatch.setattr(kernel, "AVAILABLE", False)
+    assert main(["compile"]) == 1
+    assert "numba is not installed" in capsys.readouterr().err

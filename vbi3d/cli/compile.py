@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 __all__ = ["register"]
 
 
@@ -18,9 +20,13 @@ def register(subparsers) -> None:
 
 
 def _compile(args) -> int:
-    from vbi3d.solve import kernel
     from vbi3d.precompile import compile_loops
+    from vbi3d.solve import kernel
 
+    if not kernel.AVAILABLE:
+        print("vbi3d: numba is not installed: runs take the NumPy loop, nothing to compile",
+              file=sys.stderr)
+        return 1
     done = compile_loops()
     for name, seconds in done.items():
         print(f"{name} loop: ready in {seconds:.1f} s (cached in "
