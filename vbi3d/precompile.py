@@ -4,7 +4,7 @@ The compiled loops are compiled on their first use (25-50 s) and cached. :func:`
 does it beforehand, by running two short cases through the ordinary path (so that the
 functions are compiled for exactly the argument types a run gives them): one car over a short
 span on point contacts and on a track structure, in 3D with the nonlinear contact. A wheel
-built by ``pip install .`` carries the cache so made (``setup.py``), so that the first run
+built by ``pip install .`` carries the cache so made (``_build/backend.py``), so that the first run
 after the install starts at once; ``vbi3d compile`` does the same for an install whose
 package folder is read-only (numba then caches in the user's folder).
 
