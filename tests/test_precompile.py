@@ -7,8 +7,8 @@ import sys
 import pytest
 
 from vbi3d.cli import main
-from vbi3d.solve import kernel
 from vbi3d.precompile import _case, compile_loops
+from vbi3d.solve import kernel
 
 pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba not installed")
 
