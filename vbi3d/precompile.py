@@ -4,9 +4,10 @@ The compiled loops are compiled on their first use (25-50 s) and cached. :func:`
 does it beforehand, by running two short cases through the ordinary path (so that the
 functions are compiled for exactly the argument types a run gives them): one car over a short
 span on point contacts and on a track structure, in 3D with the nonlinear contact. A wheel
-built by ``pip install .`` carries the cache so made (``_build/backend.py``), so that the first run
-after the install starts at once; ``vbi3d compile`` does the same for an install whose
-package folder is read-only (numba then caches in the user's folder).
+built by ``pip install .`` carries the cache so made (``_build/backend.py``), so that the
+first run after the install starts at once (where the package folder is read-only, each
+user's cache is seeded from it: :mod:`vbi3d.solve.jit_cache`); ``vbi3d compile`` does it for
+an editable install, another CPU or a cleared cache.
 
 Numba's cache holds code for the CPU and the numba version that compiled it: on another one
 the loops are compiled again on their first use, as without this module.

@@ -10,9 +10,10 @@ next run compiles afresh (as after an install or an upgrade).  Numba keeps one c
 directory per source folder (``solve/`` and ``solve/compiled/``): each has its own stamp.
 
 A wheel built by ``pip install .`` carries the loops compiled, in the ``__pycache__`` folders
-next to the modules (``_build/backend.py``).  Where those folders are read-only (a package installed by
-another user), numba caches in the user's folder instead: the entries there are then taken
-from the installed folder when its stamp is current, so the first run does not compile.
+next to the modules (``_build/backend.py``).  Where those folders are read-only (a package
+installed by another user), numba caches in the user's folder instead: the entries there are
+then taken from the installed folder when its stamp is current, so the first run does not
+compile.
 """
 
 from __future__ import annotations
