@@ -209,7 +209,8 @@ def test_band_lu_solves_like_the_dense_solve(n, kl, ku):
 @pytest.mark.parametrize("bw", [0, 1, 2, 3, 7])
 def test_the_track_sweeps_solve_like_lapack(bw, copies):
     """The two sweeps of the track's step matrix (U^T y = b, U x = y, rows laid out by
-    sweep_rows, permuted) against LAPACK's banded Cholesky solve, to 1e-12 of the solution:
+    sweep_rows, b in the factor's order, x in the DOFs') against LAPACK's banded Cholesky
+    solve, to 1e-12 of the solution:
     bandwidths 0 to 7 (the accumulators' odd and even counts); a block diagonal U whose first
     block comes in ``copies`` copies (the rails of a track, swept side by side) followed by a
     different block."""
@@ -236,7 +237,7 @@ def test_the_track_sweeps_solve_like_lapack(bw, copies):
     ref = np.empty(n)
     ref[perm] = scipy.linalg.cho_solve_banded((U, False), b[perm])
     x = np.empty(n)
-    _band_solve(sweep_rows(Ut), 1.0 / Ut[:, -1], perm.astype(np.int64), blocks, b, x,
+    _band_solve(sweep_rows(Ut), 1.0 / Ut[:, -1], perm.astype(np.int64), blocks, b[perm], x,
                 np.zeros(n + 2 * bw))
     np.testing.assert_allclose(x, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 

@@ -206,7 +206,8 @@ def sweep_rows(Ut):
 @_njit
 def _band_solve(LR, inv_d, perm, blocks, b, x, wp):
     """x = A_tt^-1 b with A_tt[perm][:, perm] = U^T U, U upper banded, its rows as
-    :func:`sweep_rows` lays them out; wp: scratch of n + 2 bw, zero in its first and last bw.
+    :func:`sweep_rows` lays them out; b in the factor's order (b[j] is the right-hand side of
+    DOF perm[j]), x in the DOFs' order; wp: scratch of n + 2 bw, zero in its first and last bw.
     U is block diagonal: ``blocks`` (first row, order, copies) lists each distinct block, its
     copies following it with the same rows of U (StepSolver.blocks); the copies (the two
     rails of a track) are swept in pairs, side by side (1.5x faster than one after the
@@ -215,22 +216,22 @@ def _band_solve(LR, inv_d, perm, blocks, b, x, wp):
     for g in range(blocks.shape[0]):
         s0, nb, nc = blocks[g, 0], blocks[g, 1], blocks[g, 2]
         for r in range(0, nc - 1, 2):
-            _sweeps(LR, inv_d, perm, b, wp, bw, s0, nb, r * nb, (r + 1) * nb)
+            _sweeps(LR, inv_d, b, wp, bw, s0, nb, r * nb, (r + 1) * nb)
         if nc % 2:
-            _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, (nc - 1) * nb)
+            _sweep_one(LR, inv_d, b, wp, bw, s0, nb, (nc - 1) * nb)
     for j in range(LR.shape[0]):
         x[perm[j]] = wp[bw + j]
 
 
 @_njit
-def _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, o):
+def _sweep_one(LR, inv_d, b, wp, bw, s0, nb, o):
     """The two sweeps over the rows s0 + o ... s0 + o + nb - 1 with the rows s0 ... of U.
     Each row needs the row solved just before it: its older terms go in two accumulators
     while that row is being solved, and its term comes last (a row waits for one product,
     not for bw in series: 1.8x faster at bw = 7)."""
-    for j in range(s0, s0 + nb):  # U^T y = b[perm]; y_j at wp[bw + j]
+    for j in range(s0, s0 + nb):  # U^T y = b; y_j at wp[bw + j]
         jo = j + o
-        a0 = b[perm[jo]]
+        a0 = b[jo]
         a1 = 0.0
         k = 0
         while k + 1 < bw - 1:
@@ -259,15 +260,15 @@ def _sweep_one(LR, inv_d, perm, b, wp, bw, s0, nb, o):
 
 
 @_njit
-def _sweeps(LR, inv_d, perm, b, wp, bw, s0, nb, o, p):
+def _sweeps(LR, inv_d, b, wp, bw, s0, nb, o, p):
     """The two sweeps over the rows s0 + o ... s0 + o + nb - 1 and s0 + p ... of two copies,
     with the rows s0 ... of U, side by side (as :func:`_sweep_one` for one)."""
-    for j in range(s0, s0 + nb):  # U^T y = b[perm]; y_j at wp[bw + j]
+    for j in range(s0, s0 + nb):  # U^T y = b; y_j at wp[bw + j]
         jo = j + o
         jp = j + p
-        a0 = b[perm[jo]]
+        a0 = b[jo]
         a1 = 0.0
-        c0 = b[perm[jp]]
+        c0 = b[jp]
         c1 = 0.0
         k = 0
         while k + 1 < bw - 1:
@@ -346,6 +347,8 @@ class TrackScratch(NamedTuple):
 
     bm: np.ndarray
     bc: np.ndarray
+    bm_p: np.ndarray
+    bc_p: np.ndarray
     rhs: np.ndarray
     tmp: np.ndarray
     yp: np.ndarray
@@ -428,6 +431,8 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     nz = nt + m
     bm = np.zeros(nz)
     bc = np.zeros(nz)
+    bm_p = np.zeros(nz)
+    bc_p = np.zeros(nz)
     rhs = np.zeros(nz)
     tmp = np.zeros(nz)
     yp = np.zeros(nt)
@@ -503,7 +508,7 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     l_A = np.zeros((ncm, ncm))
     l_work = np.zeros(18)
     return TrackScratch(
-        bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
+        bm, bc, bm_p, bc_p, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
         v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo,
         ue_hi, near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc,
         hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0,
@@ -775,8 +780,8 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, U, n_act, act, V, Gc, l_E, l_Jo, l_
 
 
 @_njit
-def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
-            LR, inv_d, perm, iperm, blocks, Zb, aq_ptr, aq_idx, aq_val, Sinv, W,
+def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
+            LR, inv_d, perm, iperm, blocks, Zb, aq_ptr, aq_idx, aq_pidx, aq_val, Sinv, W,
             in_line, in_track, in_sign, in_cls, in_vx, reach, l_off, l_nn, l_x0, l_le, l_shear,
             e_ptr, s_ptr, s_act, c_x0, c_len, c_nseg, c_coef,
             x_all, r_irr, rd_irr, ra_irr,
@@ -793,7 +798,8 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
     nd = len(u)
     n_units = len(u_nf)
     # the working arrays (track_scratch)
-    (bm, bc, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo, v_hi,
+    (bm, bc, bm_p, bc_p, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D,
+     V, v_lo, v_hi,
      used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo, ue_hi,
      near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P,
      r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
@@ -812,14 +818,35 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                     U[d, i, mode] = 0.0
         _rows(x, in_line, in_sign, in_cls, l_off, l_nn, l_x0, l_le, l_shear, e_ptr, c_x0, c_len, c_nseg, c_coef, s_ptr, s_act, idx, vals, el, direct, n_act, act)
         # -- history: rhs = M bm + C bc; y' = A_tt^-1 rhs_t; the modes of y = A^-1 rhs
-        for k in range(nz):
-            bm[k] = c0 * z[k] + c2 * zd[k] + c3 * za[k]
-            bc[k] = c1 * z[k] + c4 * zd[k] + c5 * za[k]
-        for k in range(nz):  # (M_z and C_z on the union of their patterns: one pass)
+        # In the factor's order (the track DOFs as perm orders them, then the modes) M_tt and
+        # C_tt are symmetric bands: their upper diagonals are swept along the track, each a
+        # contiguous (vectorised) loop; the modes' rows are a CSR, whose entries on the track
+        # are also the track rows' coupling to the modes (M_z and C_z are symmetric)
+        for j in range(nt):
+            k = perm[j]
+            bm_p[j] = c0 * z[k] + c2 * zd[k] + c3 * za[k]
+            bc_p[j] = c1 * z[k] + c4 * zd[k] + c5 * za[k]
+        for k in range(nt, nz):
+            bm_p[k] = c0 * z[k] + c2 * zd[k] + c3 * za[k]
+            bc_p[k] = c1 * z[k] + c4 * zd[k] + c5 * za[k]
+        mb, cb = mc_band[0, 0], mc_band[1, 0]
+        for j in range(nt):
+            rhs[j] = mb[j] * bm_p[j] + cb[j] * bc_p[j]
+        for o in range(1, mc_band.shape[1]):
+            mb, cb = mc_band[0, o], mc_band[1, o]
+            for j in range(nt - o):
+                rhs[j] += mb[j] * bm_p[j + o] + cb[j] * bc_p[j + o]
+            for j in range(nt - o):
+                rhs[j + o] += mb[j] * bm_p[j] + cb[j] * bc_p[j]
+        for j in range(m):
+            k = nt + j
+            bmk, bck = bm_p[k], bc_p[k]
             s = 0.0
-            for p in range(mc_ptr[k], mc_ptr[k + 1]):
+            for p in range(mc_ptr[j], mc_ptr[j + 1]):
                 col = mc_idx[p]
-                s += mc_m[p] * bm[col] + mc_c[p] * bc[col]
+                s += mc_m[p] * bm_p[col] + mc_c[p] * bc_p[col]
+                if col < nt:
+                    rhs[col] += mc_m[p] * bmk + mc_c[p] * bck
             rhs[k] = s
         _band_solve(LR, inv_d, perm, blocks, rhs[:nt], yp, wp)
         for j in range(m):
@@ -937,6 +964,15 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
                 for d in range(3):
                     d_wlo[d * w + i], d_whi[d * w + i] = wlo, whi
         # -- rail motion offsets: r = T z + r0 (and rates, with the convective terms)
+        for i in range(w):  # (bm, bc in the DOFs' order, where the rows read them)
+            if in_line[i] >= 0:
+                for k in range(4):
+                    col = idx[i, k]
+                    bm[col] = c0 * z[col] + c2 * zd[col] + c3 * za[col]
+                    bc[col] = c1 * z[col] + c4 * zd[col] + c5 * za[col]
+        for k in range(nt, nz):
+            bm[k] = bm_p[k]
+            bc[k] = bc_p[k]
         _apply_rows(bc, nt, in_line, idx, vals, direct, n_act, act, rb, np.int64(0))
         for i in range(w):
             r0[i] = r_irr[step, i]
@@ -1129,16 +1165,16 @@ def _kernel(start, stop, c, nt, m, mc_ptr, mc_idx, mc_m, mc_c,
             for a in range(nu):
                 s -= Sinv[j, union[a]] * tq[a]
             z1[nt + j] = s
-        for k in range(nt):
+        for k in range(nt):  # (in the factor's order, as rhs)
             tmp[k] = rhs[k]
         for i in range(w):
             if in_line[i] >= 0:
                 for k in range(4):
-                    tmp[idx[i, k]] += vals[0, i, k] * f[i]
+                    tmp[iperm[idx[i, k]]] += vals[0, i, k] * f[i]
         for j in range(m):  # - A_tq q (A_tq = A_qt^T)
             qj = z1[nt + j]
             for p in range(aq_ptr[j], aq_ptr[j + 1]):
-                tmp[aq_idx[p]] -= aq_val[p] * qj
+                tmp[aq_pidx[p]] -= aq_val[p] * qj
         _band_solve(LR, inv_d, perm, blocks, tmp[:nt], z1[:nt], wp)
         for d in range(3):
             _apply_rows(z1, nt, in_line, idx, vals, direct, n_act, act, Tz[d], d)
@@ -1229,15 +1265,32 @@ def _csr_arrays(A):
             np.ascontiguousarray(A.data, dtype=float))
 
 
-def _pattern_pair(M, C):
-    """(ptr, idx, M values, C values): CSR of M and C on the union of their patterns."""
+def _history_matrices(M, C, perm):
+    """M_z and C_z in the loop's order (the track DOFs as ``perm`` orders them, then the
+    modes), both symmetric: (band, ptr, idx, M values, C values). ``band`` (2, bw + 1, nt)
+    holds the upper diagonals of the track blocks M_tt and C_tt, band[:, o, j] = X[j, j + o];
+    the CSR the modes' rows, on the union of M's and C's patterns: their coupling to the track
+    (whose transpose is the track rows' coupling to the modes) and the modal block."""
     M, C = sp.csr_matrix(M), sp.csr_matrix(C)
-    union = (abs(M) + abs(C)).tocsr()
+    nt, nz = len(perm), M.shape[0]
+    order = np.concatenate([perm, np.arange(nt, nz)]).astype(np.int64)
+    M, C = M[order][:, order].tocsr(), C[order][:, order].tocsr()
+    for X, name in ((M, "M"), (C, "C")):
+        if X.nnz and abs(X - X.T).max() > 1e-12 * abs(X).max():
+            raise ValueError(f"the track's {name} is not symmetric")  # (assembled so)
+    upper = [sp.triu(X[:nt, :nt]).tocoo() for X in (M, C)]
+    bw = max([int((u.col - u.row).max(initial=0)) for u in upper])
+    band = np.zeros((2, bw + 1, nt))
+    for k, u in enumerate(upper):
+        band[k, u.col - u.row, u.row] = u.data
+    Mq, Cq = M[nt:].tocsr(), C[nt:].tocsr()
+    union = (abs(Mq) + abs(Cq)).tocsr()
+    union.eliminate_zeros()
     union.sort_indices()
-    rows = np.repeat(np.arange(union.shape[0]), np.diff(union.indptr))
-    return (union.indptr.astype(np.int64), union.indices.astype(np.int64),
-            np.ascontiguousarray(M[rows, union.indices].A1, dtype=float),
-            np.ascontiguousarray(C[rows, union.indices].A1, dtype=float))
+    rows = np.repeat(np.arange(nz - nt), np.diff(union.indptr))
+    return (band, union.indptr.astype(np.int64), union.indices.astype(np.int64),
+            np.ascontiguousarray(np.asarray(Mq[rows, union.indices]).ravel(), dtype=float),
+            np.ascontiguousarray(np.asarray(Cq[rows, union.indices]).ravel(), dtype=float))
 
 
 def _active_lists(lists):
@@ -1254,7 +1307,6 @@ def pack_track(system, solver) -> dict:
     lay = system.structure
     nt, m = lay.n_track, lay.n_modes
     arr = {"nt": nt, "m": m}
-    arr["mc"] = _pattern_pair(lay.M, lay.C)
     if nt:
         ab = solver._chol  # upper form: ab[bw + i - j, j] = U[i, j]
         Ut = np.ascontiguousarray(ab.T)
@@ -1263,9 +1315,11 @@ def pack_track(system, solver) -> dict:
         Ut, perm = np.ones((0, 1)), np.zeros(0, dtype=np.int64)
     iperm = np.empty_like(perm)
     iperm[perm] = np.arange(len(perm))
+    arr["mc"] = _history_matrices(lay.M, lay.C, perm)
     arr.update(LR=sweep_rows(Ut), inv_d=1.0 / Ut[:, -1] if nt else np.zeros(0), perm=perm,
                iperm=iperm, blocks=solver.blocks)
-    arr["aq"] = _csr_arrays(sp.csr_matrix(solver.A_tq.T))
+    aq_ptr, aq_idx, aq_val = _csr_arrays(sp.csr_matrix(solver.A_tq.T))
+    arr["aq"] = (aq_ptr, aq_idx, iperm[aq_idx], aq_val)
     arr["Sinv"] = np.ascontiguousarray(scipy.linalg.lu_solve(solver.S, np.eye(m)))
     W = np.ascontiguousarray(solver.W) if nt else np.zeros((0, m))
     arr["W"] = W
