@@ -389,8 +389,6 @@ class TrackScratch(NamedTuple):
     gu: np.ndarray
     vp: np.ndarray
     vf: np.ndarray
-    u_lo: np.ndarray
-    u_hi: np.ndarray
     rc: np.ndarray
     f: np.ndarray
     tq: np.ndarray
@@ -473,8 +471,6 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     gu = np.zeros(m)
     vp = np.zeros(m)
     vf = np.zeros(m)
-    u_lo = np.zeros(n_units, dtype=np.int64)
-    u_hi = np.zeros(n_units, dtype=np.int64)
     rc = np.zeros(w)
     f = np.zeros(w)
     tq = np.zeros(m)
@@ -510,7 +506,7 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     return TrackScratch(
         bm, bc, bm_p, bc_p, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
         v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo,
-        ue_hi, near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc,
+        ue_hi, near, umode, gu, vp, vf, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc,
         hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0,
         l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work)
 
@@ -801,7 +797,7 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
     (bm, bc, bm_p, bc_p, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D,
      V, v_lo, v_hi,
      used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo, ue_hi,
-     near, umode, gu, vp, vf, u_lo, u_hi, rc, f, tq, Tz, P,
+     near, umode, gu, vp, vf, rc, f, tq, Tz, P,
      r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
      l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work) = work
     reach_max = 0  # (the farthest two inputs on one rail line interact, in elements)
@@ -1021,7 +1017,6 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
                 lo, hi = min(lo, ib, m_lo[ib]), max(hi, ib, m_hi[ib])
                 for d in range(3):
                     lo, hi = min(lo, d_wlo[d * w + ib]), max(hi, d_whi[d * w + ib])
-            u_lo[e], u_hi[e] = lo, hi
             for b in range(u_nr[e]):
                 ib = u_in[e, b]
                 kl, ku = max(kl, ib - lo), max(ku, hi - ib)
