@@ -1,10 +1,11 @@
 """Results files: write and read time and size with each HDF5 compression, and the CSV export.
 
 Runs the quick-start scenario (``examples/double_track_viaduct.toml``: ICE 3, 3D, 64 wheels,
-about 9 500 steps) once, then writes its result with gzip level 4 and byte shuffle (what
-:meth:`vbi3d.solve.result.Result.to_hdf5` uses: every HDF5 reader decodes it), gzip level 1,
-LZF (h5py only) and no compression, reads each back with :func:`vbi3d.load`, and exports the
-result as CSV (:func:`vbi3d.post.export.export_csv`).  Each figure is the fastest of
+11,726 steps) once, then writes its result as :meth:`vbi3d.solve.result.Result.to_hdf5` does
+(gzip level 4 and byte shuffle, which every HDF5 reader decodes; the chunks compressed on the
+machine's cores, and on one thread), and through h5py's filter pipeline with gzip level 4,
+gzip level 1, LZF (h5py only) and no compression, reads each back with :func:`vbi3d.load`,
+and exports the result as CSV (:func:`vbi3d.post.export.export_csv`).  Each figure is the fastest of
 ``--repeat`` repetitions (wall time; on a shared machine the fastest is the cost without the
 other jobs).
 
@@ -27,9 +28,12 @@ import h5py
 
 import vbi3d
 from vbi3d.post.export import export_csv
+from vbi3d.solve import result as result_module
 
 ROOT = Path(__file__).resolve().parents[1]
-VARIANTS = {"gzip4": dict(compression="gzip", compression_opts=4, shuffle=True),
+VARIANTS = {"gzip4": {},  # (vbi3d's writer: its chunks compressed on the cores)
+            "gzip4-1thread": {},  # (the same on one thread)
+            "gzip4-h5py": dict(compression="gzip", compression_opts=4, shuffle=True),
             "gzip1": dict(compression="gzip", compression_opts=1, shuffle=True),
             "lzf": dict(compression="lzf", shuffle=True),
             "none": {}}
@@ -53,6 +57,11 @@ def main() -> None:
     folder = Path(tempfile.mkdtemp(prefix="vbi3d_io_"))
     out: dict = {"steps": int(len(result.time))}
     create = h5py.Group.create_dataset
+
+    def through_the_pipeline(ds, arr):  # the whole array, compressed by h5py's filters
+        ds[...] = arr
+        return []
+
     try:
         for name, options in VARIANTS.items():
             def patched(self, key, data=None, _o=options, **kw):
@@ -63,13 +72,19 @@ def main() -> None:
                 return create(self, key, data=data, **kw)
 
             path = folder / f"{name}.h5"
-            with mock.patch.object(h5py.Group, "create_dataset", patched):
-                write = _fastest(lambda p=path: result.to_hdf5(p), a.repeat)
+            if name in ("gzip4", "gzip4-1thread"):  # vbi3d's writer as it is
+                threads = 1 if name == "gzip4-1thread" else 0
+                with mock.patch.object(result_module, "COMPRESS_THREADS", threads):
+                    write = _fastest(lambda p=path: result.to_hdf5(p), a.repeat)
+            else:
+                with mock.patch.object(h5py.Group, "create_dataset", patched), \
+                        mock.patch.object(result_module, "_chunks_of", through_the_pipeline):
+                    write = _fastest(lambda p=path: result.to_hdf5(p), a.repeat)
             read = _fastest(lambda p=path: vbi3d.load(p), a.repeat)
             size = path.stat().st_size / 1e6
             out[name] = {"write_s": round(write, 3), "read_s": round(read, 3),
                          "size_MB": round(size, 1)}
-            print(f"{name:6s} write {write:6.2f} s   read {read:6.2f} s   {size:6.1f} MB")
+            print(f"{name:13s} write {write:6.2f} s   read {read:6.2f} s   {size:6.1f} MB")
         csv = _fastest(lambda: export_csv(result, folder / "csv"), a.repeat)
         size = sum(f.stat().st_size for f in (folder / "csv").iterdir()) / 1e6
         files = len(list((folder / "csv").iterdir()))

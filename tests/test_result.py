@@ -122,3 +122,48 @@ speed_kmh = 100.0
     monkeypatch.chdir("/")
     sc = Scenario.from_file(tmp_path / "s.toml")
     assert sc.runs[0].train.units[0].n_dofs == 1
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_histories_compressed_chunk_by_chunk_read_back_exactly(tmp_path, monkeypatch, threads):
+    """The results writer compresses the chunks itself (byte shuffle, then zlib at level 4, on
+    several threads) and writes them as HDF5 stores them: h5py (libhdf5's filters) and pyfive
+    (its own decoder, no libhdf5) read back every value, bit for bit, of 2-D arrays whose
+    chunks overhang their edges, 1-D, boolean, transposed and big-endian arrays; the datasets
+    declare exactly those two filters."""
+    import h5py
+
+    from vbi3d.solve import result as result_module
+
+    monkeypatch.setattr(result_module, "COMPRESS_THREADS", threads)
+    rng = np.random.default_rng(3)
+    tree = {"h": {"two_d": rng.standard_normal((11_726, 37)),
+                  "one_d": np.cumsum(rng.standard_normal(9_999)),
+                  "lifted": rng.random((5_000, 3)) < 0.1,
+                  "transposed": rng.standard_normal((40, 3_000)).T,
+                  "big_endian": rng.standard_normal(6_000).astype(">f8")},
+            "small": np.arange(5.0)}
+    path = tmp_path / "r.h5"
+    with h5py.File(path, "w") as f:
+        chunks = []
+        result_module._write_group(f, tree, {}, "", None, chunks)
+        result_module._write_chunks(chunks)
+    readers = [lambda: h5py.File(path, "r")]
+    try:
+        import pyfive
+
+        readers.append(lambda: pyfive.File(str(path)))
+    except ImportError:
+        pass
+    for open_ in readers:
+        f = open_()
+        for key, want in tree["h"].items():
+            got = f["h"][key][()]
+            np.testing.assert_array_equal(got, want)
+            assert got.shape == want.shape
+        np.testing.assert_array_equal(f["small"][()], tree["small"])
+    with h5py.File(path, "r") as f:
+        plist = f["h/two_d"].id.get_create_plist()
+        filters = {plist.get_filter(i)[0] for i in range(plist.get_nfilters())}
+        assert filters == {h5py.h5z.FILTER_DEFLATE, h5py.h5z.FILTER_SHUFFLE}
+        assert f["h/two_d"].chunks[0] < 11_726  # (several chunks, the last overhanging)

@@ -255,10 +255,15 @@ def _follow_parent(parent: int) -> None:
 
 
 def _one_thread() -> None:
-    """One thread in every BLAS and OpenMP pool of this process, whatever the environment."""
+    """One thread in every BLAS and OpenMP pool of this process, whatever the environment,
+    and in the results writer's compression (the workers share the cores already)."""
     for k in _THREAD_ENV:
         os.environ[k] = "1"  # for libraries loaded later, and processes started from here
     from threadpoolctl import threadpool_info, threadpool_limits
+
+    from vbi3d.solve import result
+
+    result.COMPRESS_THREADS = 1
 
     if any(lib.get("num_threads", 1) != 1 for lib in threadpool_info()):
         threadpool_limits(limits=1)  # kept: not a context
