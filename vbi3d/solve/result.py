@@ -340,14 +340,15 @@ def _write_chunks(chunks: list) -> None:
     from concurrent.futures import ThreadPoolExecutor
 
     workers = COMPRESS_THREADS or min(4, os.cpu_count() or 1)
-    blocks = [block for _, _, block in chunks]
+    blocks = (block for _, _, block in chunks)
     if workers > 1 and len(chunks) > 1:
-        with ThreadPoolExecutor(workers) as pool:
-            data = list(pool.map(_filtered, blocks, chunksize=16))
+        with ThreadPoolExecutor(workers) as pool:  # (each written as it comes, in order)
+            for (ds, offset, _), raw in zip(chunks, pool.map(_filtered, blocks, chunksize=16),
+                                            strict=True):
+                ds.id.write_direct_chunk(offset, raw)
     else:
-        data = [_filtered(b) for b in blocks]
-    for (ds, offset, _), raw in zip(chunks, data, strict=True):
-        ds.id.write_direct_chunk(offset, raw)
+        for (ds, offset, _), raw in zip(chunks, map(_filtered, blocks), strict=True):
+            ds.id.write_direct_chunk(offset, raw)
 
 
 def load(path: str | Path) -> Result:
