@@ -23,9 +23,9 @@ from setuptools import build_meta as _setuptools
 from setuptools.build_meta import *  # noqa: F403  (the backend's other hooks, unchanged)
 from setuptools.command.build_py import build_py
 
-# what vbi3d.precompile imports to run its cases: the run-time dependencies of a run
-_COMPILE_REQUIRES = ["numpy>=1.24", "scipy>=1.10", "numba>=0.58", "threadpoolctl>=3.1",
-                     "tomli>=2.0; python_version < '3.11'"]
+# what vbi3d.precompile imports to run its cases: run-time dependencies of a run, by name
+# (their bounds are pyproject.toml's; the newest of each, which pip also installs beside it)
+_COMPILE_REQUIRES = ["numpy", "scipy", "numba", "threadpoolctl", "tomli; python_version < '3.11'"]
 
 
 def _precompile() -> bool:

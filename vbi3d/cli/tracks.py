@@ -59,15 +59,11 @@ def _show(args) -> int:
     print(f"  sleeper spacing: {data['sleeper_spacing_m']:g} m")
     for where in ("embankment", "deck"):
         print(f"  {where} (per sleeper, top down; then {'rigid ground' if where == 'embankment' else 'the deck'}):")
-        for layer in data[where]:
-            mass = f", on {layer['mass_below_kg']:g} kg" if layer["mass_below_kg"] else ""
-            print(f"    k {layer['k_N_m']:.4g} N/m, c {layer['c_Ns_m']:.4g} N s/m{mass}")
+        _print_layers(data[where])
     if data["transition"] is not None:
         print(f"  transition zones ({data['transition']['length_m']:g} m of each embankment "
               "next to the deck, top down):")
-        for layer in data["transition"]["layers"]:
-            mass = f", on {layer['mass_below_kg']:g} kg" if layer["mass_below_kg"] else ""
-            print(f"    k {layer['k_N_m']:.4g} N/m, c {layer['c_Ns_m']:.4g} N s/m{mass}")
+        _print_layers(data["transition"]["layers"])
     print("  lateral: " + ("none (lateral wheel inputs see the deck directly)"
                            if data["lateral"] is None else "rail I "
                            f"{data['lateral']['rail_I_m4']:.4g} m4"))
@@ -77,3 +73,9 @@ def _show(args) -> int:
                else "(pi/s)^2 sqrt(EI/m)/(2 pi)")
     print(f"  pinned-pinned frequency {formula}: {data['pinned_pinned_hz']:.0f} Hz")
     return 0
+
+
+def _print_layers(layers) -> None:
+    for layer in layers:
+        mass = f", on {layer['mass_below_kg']:g} kg" if layer["mass_below_kg"] else ""
+        print(f"    k {layer['k_N_m']:.4g} N/m, c {layer['c_Ns_m']:.4g} N s/m{mass}")

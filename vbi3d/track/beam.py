@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hermite", "rotations", "beam_matrices", "shear_parameter", "assembled",
-           "simply_supported_frequencies"]
+__all__ = ["hermite", "rotations", "beam_matrices", "shear_parameter", "chain_entries",
+           "assembled", "simply_supported_frequencies"]
 
 
 def hermite(xi: np.ndarray, le: float, phi: float = 0.0):
@@ -77,17 +77,26 @@ def shear_parameter(line, le: float) -> float:
     return 12.0 * line.EI / (line.kGA * le * le) if line.kGA > 0.0 else 0.0
 
 
+def chain_entries(elements: int, first: int = 0):
+    """Rows and columns (16 elements,) of the entries of a chain of equal elements, DOFs
+    (w, slope or rotation) node after node from ``first``: each element's 4 x 4, row by row,
+    the order of ``np.tile(Ke.ravel(), elements)``."""
+    d = first + 2 * np.arange(elements)[:, None] + np.arange(4)
+    return np.repeat(d, 4, axis=1).ravel(), np.tile(d, (1, 4)).ravel()
+
+
 def assembled(EI: float, m: float, le: float, elements: int, kGA: float = 0.0,
               rho_I: float = 0.0):
     """Stiffness and mass (dense) of a straight beam of ``elements`` equal elements of length
     ``le`` [m], free ends: DOFs (w, slope or rotation) node after node."""
     nd = 2 * (elements + 1)
-    K, M = np.zeros((nd, nd)), np.zeros((nd, nd))
-    Ke, Me = beam_matrices(EI, m, le, kGA, rho_I)
-    for e in range(elements):
-        K[2 * e:2 * e + 4, 2 * e:2 * e + 4] += Ke
-        M[2 * e:2 * e + 4, 2 * e:2 * e + 4] += Me
-    return K, M
+    rows, cols = chain_entries(elements)
+    out = []
+    for Xe in beam_matrices(EI, m, le, kGA, rho_I):
+        X = np.zeros((nd, nd))
+        np.add.at(X, (rows, cols), np.tile(Xe.ravel(), elements))
+        out.append(X)
+    return tuple(out)
 
 
 def simply_supported_frequencies(line, span: float, elements: int) -> np.ndarray:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from vbi3d.track.beam import beam_matrices, hermite, shear_parameter
+from vbi3d.track.beam import beam_matrices, chain_entries, hermite, shear_parameter
 from vbi3d.track.structure import BeamLine, TrackStructure
 
 __all__ = ["TrackModel", "EMBANKMENT", "DECK", "TRANSITION"]
@@ -89,7 +89,8 @@ class TrackModel:
                    & (structure.transition is not None) & (deck[1] > deck[0]))
         self.zone = np.where(on_deck, DECK, np.where(in_zone, TRANSITION, EMBANKMENT))
 
-        rows, cols, kv, cv, mv = [], [], [], [], []
+        rows, cols, kv, cv, mv = [], [], [], [], []  # (the layers' entries, one by one)
+        rail = []  # (rows, cols, K, C, M) of each line's rail elements, as arrays
 
         def add(i, j, k=0.0, c=0.0, m=0.0):
             rows.append(i)
@@ -99,7 +100,6 @@ class TrackModel:
             mv.append(m)
 
         self.lines: list[LineDofs] = []
-        self.on_deck = on_deck  # per sleeper (and self.zone: EMBANKMENT, DECK or TRANSITION)
         self.sleeper_nodes = sleepers  # node index of each sleeper
         self.chain_dofs: list[list[list[int]]] = []  # per line, per sleeper: its chain's DOFs
         base = []  # (dof, k, c, x, direction, y_rail): last springs on the deck
@@ -109,11 +109,8 @@ class TrackModel:
             self.lines.append(ld)
             Ke, Me = beam_matrices(line.EI, line.mass, le, line.kGA, line.rho_I)
             Ce = rail_rayleigh[0] * Me + rail_rayleigh[1] * Ke
-            for e in range(nn - 1):
-                d = n + 2 * e + np.arange(4)
-                for a in range(4):
-                    for b in range(4):
-                        add(d[a], d[b], Ke[a, b], Ce[a, b], Me[a, b])
+            rail.append((*chain_entries(nn - 1, n),
+                         *(np.tile(Xe.ravel(), nn - 1) for Xe in (Ke, Ce, Me))))
             n += 2 * nn
             y_rail = eccentricity + side * HALF_GAUGE
             self.chain_dofs.append([])
@@ -137,10 +134,18 @@ class TrackModel:
                 self.chain_dofs[-1].append(list(range(first, n)))
         self.n_dofs = n
         shape = (n, n)
+        rows, cols, kv, cv, mv = (
+            np.concatenate([np.asarray(own, dtype=int if a < 2 else float)] + [r[a] for r in rail])
+            for a, own in enumerate((rows, cols, kv, cv, mv)))
         self.K = sp.csr_matrix((kv, (rows, cols)), shape=shape)
         self.C = sp.csr_matrix((cv, (rows, cols)), shape=shape)
         self.M = sp.csr_matrix((mv, (rows, cols)), shape=shape)
         self.base = base
+
+    @property
+    def on_deck(self) -> np.ndarray:
+        """Whether each sleeper is on the deck (bool per sleeper; see ``zone``)."""
+        return self.zone == DECK
 
     # -- interpolation ---------------------------------------------------------------------
     def line_index(self, direction: str, side: int) -> int | None:
