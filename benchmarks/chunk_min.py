@@ -9,8 +9,9 @@ another version on the same coupled system.  The other version is either
 * a single kernel.py that holds the whole loop, as the versions before the loop's package
   did (``git show REV:vbi3d/solve/kernel.py > /tmp/kernel_rev.py``).
 
-Either imports the contact law and the other solve/ modules from the tree, so the two must
-agree on their interfaces (``contact_law``, ``wheels``).
+A folder's loop runs with the folder's ``contact_law.py`` (compiled into it); either imports
+the other solve/ modules from the tree, so the two must agree on their interfaces
+(``wheels``; a single kernel.py also on ``contact_law``'s).
 
 * each kernel runs the problem once, and every call of its time loop (one chunk of steps) is
   recorded with its arguments;
@@ -55,8 +56,12 @@ def _load(path: Path):
         root = Path(tempfile.mkdtemp(prefix="chunk_min_"))
         atexit.register(shutil.rmtree, root, True)
         (root / _OTHER).mkdir()
-        for f in (path / "compiled").glob("*.py"):
+        # with its contact law (the loop compiles the law into itself)
+        law = path / "contact_law.py"
+        for f in [*(path / "compiled").glob("*.py"), *([law] if law.is_file() else [])]:
             text = f.read_text(encoding="utf-8").replace("vbi3d.solve.compiled", _OTHER)
+            if law.is_file():
+                text = text.replace("vbi3d.solve.contact_law", f"{_OTHER}.contact_law")
             (root / _OTHER / f.name).write_text(text, encoding="utf-8")
         sys.path.insert(0, str(root))
         # the tree's structures where the other's are the same: numba's dispatcher caches an

@@ -198,10 +198,10 @@ STATES = [
 
 def _law(obs, par, tread):
     """c, J of one wheel; ``obs`` without its spin moment (the last) read as 0."""
-    c, J, work = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS)), np.zeros(18)
+    c, J = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS))
     full = np.zeros(law.N_OBS)
     full[:len(obs)] = obs
-    law.wheel_law(full, par, tread, c, J, work)
+    law.wheel_law(full, par, tread, c, J)
     return c, J
 
 
@@ -279,7 +279,7 @@ def test_solve_unit_finds_the_fixed_point_of_the_law():
     assert blocks.tolist() == [0, 1, 2]  # (coupled by 1e-10: each wheel its own group)
     resid0, its = law.solve_unit(nw, obs0, Jo, par, tread, blocks, c0, dc, 1e-6, 30, obs,
                                  phi, np.zeros((nc, law.N_OBS)), np.zeros((nc, nc)),
-                                 np.zeros(nc), np.zeros(18))
+                                 np.zeros(nc))
     assert resid0 > 1e3 and 1 <= its <= 8
     after = obs0 + Jo @ dc
     for i in range(nw):
@@ -312,7 +312,7 @@ def test_solve_unit_with_strongly_coupled_wheels_takes_the_whole_matrix(grouped)
     _, its = law.solve_unit(nw, obs0, Jo, par, np.ones(nw, dtype=np.bool_), blocks,
                             np.zeros(nc), dc, 1e-6, 30, np.zeros(no), np.zeros(nc),
                             np.zeros((nc, law.N_OBS)), np.zeros((nc, nc)),
-                            np.zeros(nc), np.zeros(18))
+                            np.zeros(nc))
     assert 1 <= its < 30
     after = obs0 + Jo @ dc
     for i in range(nw):
@@ -378,14 +378,14 @@ def _pressed_wheel(yq: float, creep: float, t_ramp=0.5, t_hold=0.2, dt=4e-5):
     kz, cz = par[law.PAR_KZ], par[law.PAR_CZ]
     m, cy = 1000.0, 7e4
     gz, gy, vz, vy = -DELTA0, 0.0, 0.0, 0.0
-    c, J, work = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS)), np.zeros(18)
+    c, J = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS))
     obs = np.zeros(law.N_OBS)
     normal = Q0
     for k in range(int(round((t_ramp + t_hold) / dt))):
         Y = yq * Q0 * min(k * dt / t_ramp, 1.0)
         tread = gz < 0.0
         obs[:5] = (gz, vz, gy, 0.0, creep)
-        law.wheel_law(obs, par, tread, c, J, work)
+        law.wheel_law(obs, par, tread, c, J)
         fz, fy = -Q0 + c[law.CORR_Z], Y - cy * vy + c[law.CORR_Y]
         if tread:  # the linear tread contact (the condensed matrices' part)
             fz += -kz * gz - cz * vz
@@ -624,8 +624,7 @@ def test_solve_unit_reports_a_singular_newton_matrix_as_not_converged():
     dc = np.zeros(law.N_CORR)
     _, its = law.solve_unit(1, obs0, Jo, par, np.ones(1, dtype=np.bool_), np.arange(2),
                             np.zeros(3), dc, 1e-6, 30, np.zeros(law.N_OBS), np.zeros(3),
-                            np.zeros((3, law.N_OBS)), np.zeros((3, 3)), np.zeros(3),
-                            np.zeros(18))
+                            np.zeros((3, law.N_OBS)), np.zeros((3, 3)), np.zeros(3))
     assert its == 30 and np.all(np.isfinite(dc))
 
 

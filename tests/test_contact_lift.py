@@ -80,9 +80,9 @@ def test_a_lifted_wheel_carries_nothing():
         par = np.zeros((1, law.N_PAR))
         par[0, [law.PAR_KZ, law.PAR_CZ, law.PAR_G, law.PAR_MU, law.PAR_KY,
                 law.PAR_SEPARATES]] = kz, cz, 4.5e-8, mu, ky, 1.0
-        c, J, work = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS)), np.zeros(18)
+        c, J = np.zeros(law.N_CORR), np.zeros((law.N_CORR, law.N_OBS))
         gz, rz, gy, fx, fy, spin = 2e-4, -0.01, 1e-3, 300.0, -800.0, 150.0  # above the rail
-        law.wheel_law(np.array([gz, rz, gy, fx, fy, spin]), par[0], True, c, J, work)
+        law.wheel_law(np.array([gz, rz, gy, fx, fy, spin]), par[0], True, c, J)
         linear_z = -kz * gz - cz * rz  # the linear contact's forces on the wheel
         linear_y = -ky * gy + fy
         assert c[law.CORR_Z] == pytest.approx(-linear_z, rel=1e-14)
@@ -90,10 +90,10 @@ def test_a_lifted_wheel_carries_nothing():
         assert c[law.CORR_X] == pytest.approx(-fx - spin, rel=1e-14)
         assert law.lifted_by_law(gz, rz, kz, cz, 4.5e-8)
         pressed = np.array([-1e-4, 0.0, gy, fx, fy, spin])
-        law.wheel_law(pressed, par[0], True, c, J, work)
+        law.wheel_law(pressed, par[0], True, c, J)
         par[0, law.PAR_SEPARATES] = 0.0
         c2 = np.zeros(law.N_CORR)
-        law.wheel_law(pressed, par[0], True, c2, J, work)
+        law.wheel_law(pressed, par[0], True, c2, J)
         np.testing.assert_array_equal(c, c2)
         assert not law.lifted_by_law(-1e-4, 0.0, kz, cz, 4.5e-8)
 

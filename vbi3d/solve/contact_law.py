@@ -30,14 +30,14 @@ Signatures
     on the wheel [N] (normal force only), out[2:4] d(out[0])/d(gap_y, gap_z), out[4:6]
     d(out[1])/d(gap_y, gap_z); out[6] the normal force N [N], out[7:9] dN/d(gap_y, gap_z),
     out[9] the side s = +1/-1 of the flange in contact (0: none).
-``wheel_law(obs, par, tread, c, J, work)``
+``wheel_law(obs, par, tread, c, J)``
     The correction of one wheel.  ``obs`` (:data:`N_OBS`): the wheel's observations
     (:data:`OBS_GAP_Z` ...), ``par`` (:data:`N_PAR`): its constants (:data:`PAR_KZ` ...;
     :func:`flange_constants` fills the derived :data:`PAR_COT`),
     ``tread`` True while its tread contact is closed.  Writes ``c`` (:data:`N_CORR`, the
     correction forces on the wheel along its vertical, lateral and longitudinal contact rows)
-    and ``J`` (N_CORR x N_OBS, dc/dobs); ``work`` is scratch of 18 floats.
-``solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R, work)``
+    and ``J`` (N_CORR x N_OBS, dc/dobs).
+``solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R)``
     Newton's method on the corrections of one vehicle unit (``nw`` wheels) with its rails held
     (see its docstring): returns (residual at the start [N], iterations).
 ``wheel_blocks(Jo, nw) -> blocks``
@@ -162,69 +162,55 @@ def she_scale(beta):
     return 1.0 / beta, -1.0 / (beta * beta)
 
 
-# The law works on its arrays by index, not on slices (views, which numba reference-counts):
-# about 15 % less CPU per Newton solve of an 8-wheel unit.  The public functions wrap these
-# with offsets 0.
+# The law is written on scalars and returns tuples: an array handed to a compiled function,
+# or to one inlined into its caller, is reference-counted (an atomic increment and decrement
+# per array and call), which per wheel and Newton iteration had been a quarter of perf_ref's
+# time loop.  The public functions write the tuples into their ``out`` arrays.
 @_jit
-def _saturate_at(fx, fy, limit, out, k0):
-    for k in range(8):
-        out[k0 + k] = 0.0
+def _saturated(fx, fy, limit):
+    """:func:`saturate`'s eight values as a tuple."""
     if limit <= 0.0:
-        return
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     f = math.sqrt(fx * fx + fy * fy)
     if f == 0.0:  # slope 1 at zero creepage
-        out[k0 + 2] = 1.0
-        out[k0 + 5] = 1.0
-        return
+        return 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0
     beta = f / limit
     g, dg = she_scale(beta)
-    out[k0] = fx * g
-    out[k0 + 1] = fy * g
     # d(F_i g(|F|/L))/dF_j = g delta_ij + F_i g' F_j / (|F| L);  d/dL = -F_i g' |F| / L^2
     a = dg / (f * limit)
-    out[k0 + 2] = g + fx * fx * a
-    out[k0 + 3] = fx * fy * a
-    out[k0 + 4] = fy * fx * a
-    out[k0 + 5] = g + fy * fy * a
     b = -dg * f / (limit * limit)
-    out[k0 + 6] = fx * b
-    out[k0 + 7] = fy * b
+    return (fx * g, fy * g, g + fx * fx * a, fx * fy * a, fy * fx * a, g + fy * fy * a,
+            fx * b, fy * b)
 
 
 @_jit
 def saturate(fx, fy, limit, out):
-    _saturate_at(fx, fy, limit, out, 0)
+    v = _saturated(fx, fy, limit)
+    for k in range(8):
+        out[k] = v[k]
 
 
 @_jit
-def _flange_at(gap_y, gap_z, clearance, angle, cot, k, out, k0):
-    # cot = 1 / tan(angle), given: most calls find the flange off its rail, and tan was a
-    # sixth of a wheel's law
-    for j in range(10):
-        out[k0 + j] = 0.0
+def _flange_force(gap_y, gap_z, clearance, angle, cot, k):
+    """:func:`flange`'s ten values as a tuple; ``cot`` = 1 / tan(angle), given: most calls
+    find the flange off its rail, and tan was a sixth of a wheel's law."""
     if k <= 0.0:
-        return
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     s = 1.0 if gap_y >= 0.0 else -1.0
     e = s * gap_y - clearance - gap_z * cot
     if e <= 0.0:
-        return
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     sb = math.sin(angle)
-    out[k0] = -s * k * e
-    out[k0 + 1] = k * e * cot
     # de/d(gap_y, gap_z) = (s, -1/tan beta)
-    out[k0 + 2] = -k
-    out[k0 + 3] = s * k * cot
-    out[k0 + 4] = s * k * cot
-    out[k0 + 5] = -k * cot * cot
-    out[k0 + 6] = k * e / sb
-    out[k0 + 7] = s * k / sb
-    out[k0 + 8] = -k * cot / sb
-    out[k0 + 9] = s
+    return (-s * k * e, k * e * cot, -k, s * k * cot, s * k * cot, -k * cot * cot, k * e / sb,
+            s * k / sb, -k * cot / sb, s)
 
 
 @_jit
 def flange(gap_y, gap_z, clearance, angle, k, out):
-    _flange_at(gap_y, gap_z, clearance, angle, 1.0 / math.tan(angle), k, out, 0)
+    v = _flange_force(gap_y, gap_z, clearance, angle, 1.0 / math.tan(angle), k)
+    for j in range(10):
+        out[j] = v[j]
 
 
 def flange_constants(par) -> None:
@@ -236,43 +222,24 @@ def flange_constants(par) -> None:
 
 
 @_jit
-def _lifted_at(obs, o, par, i, c, co, J):
-    """The tread rows of a wheel the law lifts (PAR_SEPARATES): the correction takes away
-    every force of its linear contact, normal spring and damper, lateral spring, creep forces
-    and spin moment, so the wheel carries none."""
-    for a in range(N_CORR):
-        for b in range(N_OBS):
-            J[co + a, b] = 0.0
-    kz, cz, ky = par[i, PAR_KZ], par[i, PAR_CZ], par[i, PAR_KY]
-    c[co + CORR_Z] = kz * obs[o + OBS_GAP_Z] + cz * obs[o + OBS_RATE_Z]
-    J[co + CORR_Z, OBS_GAP_Z] = kz
-    J[co + CORR_Z, OBS_RATE_Z] = cz
-    c[co + CORR_Y] = ky * obs[o + OBS_GAP_Y] - obs[o + OBS_FY]
-    J[co + CORR_Y, OBS_GAP_Y] = ky
-    J[co + CORR_Y, OBS_FY] = -1.0
-    c[co + CORR_X] = -obs[o + OBS_FX] - obs[o + OBS_SPIN]
-    J[co + CORR_X, OBS_FX] = -1.0
-    J[co + CORR_X, OBS_SPIN] = -1.0
-
-
-@_jit(inline="always")  # (into Newton's loop: as a call it cost solve_unit some 15 %)
-def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
-    """:func:`wheel_law` of wheel ``i`` (row of ``par``) on obs[o:o + N_OBS], writing
-    c[co:co + N_CORR] and the rows co:co + N_CORR of J."""
-    for a in range(N_CORR):
-        c[co + a] = 0.0
-        for b in range(N_OBS):
-            J[co + a, b] = 0.0
-    gz, rz, gy = obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], obs[o + OBS_GAP_Y]
-    fx, fy = obs[o + OBS_FX], obs[o + OBS_FY]
+def _wheel_correction(gz, rz, gy, fx, fy, spin, par, i, tread):
+    """:func:`wheel_law` of wheel ``i`` (row of ``par``) at the observations gap_z, its rate,
+    gap_y, Fx, Fy and the spin moment: the correction (z, y, x) and J's rows z, y, x (each over
+    the observations, in their order), as a tuple (cz, cy, cx, Jz, Jy, Jx).  ``par`` is read
+    by scalar indexing, which counts no reference."""
+    cz_, cy_, cx_ = 0.0, 0.0, 0.0
+    # J's entries (row: correction z, y, x; column: the observation)
+    zgz = zrz = zgy = zfy = 0.0
+    ygz = yrz = ygy = yfx = yfy = 0.0
+    xgz = xrz = xfx = xfy = xsp = 0.0
     kz, cz, G, mu = par[i, PAR_KZ], par[i, PAR_CZ], par[i, PAR_G], par[i, PAR_MU]
     if tread:
         delta = -gz
         # normal force of the tread and its derivatives by gap_z and its rate
         if G > 0.0:
             P, dP = hertz(delta, G)
-            c[co + CORR_Z] = P - kz * delta
-            J[co + CORR_Z, OBS_GAP_Z] = kz - dP
+            cz_ = P - kz * delta
+            zgz = kz - dP
             normal, dn_dgz = P, -dP
         else:
             normal, dn_dgz = kz * delta, -kz
@@ -281,39 +248,50 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
         if normal < 0.0:
             normal, dn_dgz, dn_drz = 0.0, 0.0, 0.0
         if mu > 0.0:
-            # work[0:8]: the saturated pair and its derivatives
-            _saturate_at(fx, fy, mu * normal, work, 0)
-            # correction F_sat - F_lin along the longitudinal and lateral rows
-            c[co + CORR_X] = work[0] - fx
-            c[co + CORR_Y] = work[1] - fy
-            J[co + CORR_X, OBS_FX] = work[2] - 1.0
-            J[co + CORR_X, OBS_FY] = work[3]
-            J[co + CORR_Y, OBS_FX] = work[4]
-            J[co + CORR_Y, OBS_FY] = work[5] - 1.0
-            J[co + CORR_X, OBS_GAP_Z] = work[6] * mu * dn_dgz
-            J[co + CORR_X, OBS_RATE_Z] = work[6] * mu * dn_drz
-            J[co + CORR_Y, OBS_GAP_Z] = work[7] * mu * dn_dgz
-            J[co + CORR_Y, OBS_RATE_Z] = work[7] * mu * dn_drz
+            # the saturated pair and its derivatives; correction F_sat - F_lin along the
+            # longitudinal and lateral rows
+            sx, sy, dxx, dxy, dyx, dyy, dxl, dyl = _saturated(fx, fy, mu * normal)
+            cx_ = sx - fx
+            cy_ = sy - fy
+            xfx = dxx - 1.0
+            xfy = dxy
+            yfx = dyx
+            yfy = dyy - 1.0
+            xgz = dxl * mu * dn_dgz
+            xrz = dxl * mu * dn_drz
+            ygz = dyl * mu * dn_dgz
+            yrz = dyl * mu * dn_drz
         if (normal <= 0.0 or delta <= 0.0) and par[i, PAR_SEPARATES] != 0.0:
-            _lifted_at(obs, o, par, i, c, co, J)  # (lifted_by_law's test)
+            # lifted (lifted_by_law's test): the correction takes away every force of its
+            # linear contact, normal spring and damper, lateral spring, creep forces and spin
+            # moment, so the wheel carries none
+            ky = par[i, PAR_KY]
+            zgz = zrz = zgy = zfy = 0.0
+            ygz = yrz = ygy = yfx = yfy = 0.0
+            xgz = xrz = xfx = xfy = xsp = 0.0
+            cz_ = kz * gz + cz * rz
+            zgz, zrz = kz, cz
+            cy_ = ky * gy - fy
+            ygy, yfy = ky, -1.0
+            cx_ = -fx - spin
+            xfx, xsp = -1.0, -1.0
     kf = par[i, PAR_KF]
     if kf > 0.0:
         beta = par[i, PAR_ANGLE]
-        _flange_at(gy, gz, par[i, PAR_CLEARANCE], beta, par[i, PAR_COT], kf, work, 8)  # [8:18]
-        s = work[17]
+        (fy_f, fz_f, dy_gy, dy_gz, dz_gy, dz_gz, nf, dnf_dgy, dnf_dgz,
+         s) = _flange_force(gy, gz, par[i, PAR_CLEARANCE], beta, par[i, PAR_COT], kf)
         if s != 0.0:
-            c[co + CORR_Y] += work[8]
-            c[co + CORR_Z] += work[9]
-            J[co + CORR_Y, OBS_GAP_Y] += work[10]
-            J[co + CORR_Y, OBS_GAP_Z] += work[11]
-            J[co + CORR_Z, OBS_GAP_Y] += work[12]
-            J[co + CORR_Z, OBS_GAP_Z] += work[13]
+            cy_ += fy_f
+            cz_ += fz_f
+            ygy += dy_gy
+            ygz += dy_gz
+            zgy += dz_gy
+            zgz += dz_gz
             if mu > 0.0:
                 # the linear lateral creep force along the face, upward: T_lin = Fy s cos beta,
                 # saturated at mu N_f, acting along (s cos beta, sin beta)
                 cb, sn = math.cos(beta), math.sin(beta)
                 t_lin = fy * s * cb
-                nf, dnf_dgy, dnf_dgz = work[14], work[15], work[16]
                 limit = mu * nf
                 t_abs = abs(t_lin)
                 if t_abs > 0.0:
@@ -326,19 +304,27 @@ def _wheel_law_at(obs, o, par, i, tread, c, co, J, work):
                 dT_dfy = dT_dt * s * cb
                 dT_dgy = dT_dl * mu * dnf_dgy
                 dT_dgz = dT_dl * mu * dnf_dgz
-                c[co + CORR_Y] += s * cb * T
-                c[co + CORR_Z] += sn * T
-                J[co + CORR_Y, OBS_FY] += s * cb * dT_dfy
-                J[co + CORR_Y, OBS_GAP_Y] += s * cb * dT_dgy
-                J[co + CORR_Y, OBS_GAP_Z] += s * cb * dT_dgz
-                J[co + CORR_Z, OBS_FY] += sn * dT_dfy
-                J[co + CORR_Z, OBS_GAP_Y] += sn * dT_dgy
-                J[co + CORR_Z, OBS_GAP_Z] += sn * dT_dgz
+                cy_ += s * cb * T
+                cz_ += sn * T
+                yfy += s * cb * dT_dfy
+                ygy += s * cb * dT_dgy
+                ygz += s * cb * dT_dgz
+                zfy += sn * dT_dfy
+                zgy += sn * dT_dgy
+                zgz += sn * dT_dgz
+    return (cz_, cy_, cx_, (zgz, zrz, zgy, 0.0, zfy, 0.0), (ygz, yrz, ygy, yfx, yfy, 0.0),
+            (xgz, xrz, 0.0, xfx, xfy, xsp))
 
 
 @_jit
-def wheel_law(obs, par, tread, c, J, work):
-    _wheel_law_at(obs, 0, par.reshape((1, par.shape[0])), 0, tread, c, 0, J, work)
+def wheel_law(obs, par, tread, c, J):
+    out = _wheel_correction(obs[OBS_GAP_Z], obs[OBS_RATE_Z], obs[OBS_GAP_Y], obs[OBS_FX],
+                            obs[OBS_FY], obs[OBS_SPIN], par.reshape((1, par.shape[0])), 0, tread)
+    c[CORR_Z], c[CORR_Y], c[CORR_X] = out[0], out[1], out[2]
+    for b in range(N_OBS):
+        J[CORR_Z, b] = out[3][b]
+        J[CORR_Y, b] = out[4][b]
+        J[CORR_X, b] = out[5][b]
 
 
 _NEGLIGIBLE = 1e-10  # multipliers of Newton's matrix (dimensionless) treated as zero
@@ -381,8 +367,7 @@ def _solve_in_place(A, b, n, r0=0):
 
 
 @_jit
-def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R,
-               work):
+def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R):
     """Newton's method on the corrections of one vehicle unit with its rails held: the
     corrections ``c + dc`` that equal the law of the observations they produce,
     ``obs = obs0 + Jo dc`` (``obs0``: the observations at ``c``; ``Jo``: their response to the
@@ -390,8 +375,8 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
     ``tread`` (nw,) its treads' contact; ``blocks``: the wheels' groups (wheel indices
     blocks[k]:blocks[k + 1], from 0 to nw; :func:`wheel_blocks`); ``tol`` [N] on the residual.
     Writes dc, returns the residual max|c - law(obs0)| at the start [N] and the Newton
-    iterations done (``max_it``: not converged).  obs, phi, Jphi (N_CORR nw, N_OBS), A, R,
-    work: scratch.
+    iterations done (``max_it``: not converged).  obs, phi, Jphi (N_CORR nw, N_OBS), A, R:
+    scratch.
 
     Each iteration solves first group by group, with Newton's matrix I - J_law J_o reduced to
     its blocks: the wheels of a wheelset couple fully through its lateral, yaw and spin
@@ -419,7 +404,15 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
         res = 0.0
         for i in range(nw):
             r0 = N_CORR * i
-            _wheel_law_at(obs, N_OBS * i, par, i, tread[i], phi, r0, Jphi, work)
+            o = N_OBS * i
+            cz, cy, cx, jz, jy, jx = _wheel_correction(
+                obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], obs[o + OBS_GAP_Y], obs[o + OBS_FX],
+                obs[o + OBS_FY], obs[o + OBS_SPIN], par, i, tread[i])
+            phi[r0 + CORR_Z], phi[r0 + CORR_Y], phi[r0 + CORR_X] = cz, cy, cx
+            for b in range(N_OBS):
+                Jphi[r0 + CORR_Z, b] = jz[b]
+                Jphi[r0 + CORR_Y, b] = jy[b]
+                Jphi[r0 + CORR_X, b] = jx[b]
             for row in range(r0, r0 + N_CORR):
                 R[row] = c[row] + dc[row] - phi[row]
                 res = max(res, abs(R[row]))

@@ -420,7 +420,6 @@ class TrackScratch(NamedTuple):
     l_R: np.ndarray
     l_Jphi: np.ndarray
     l_A: np.ndarray
-    l_work: np.ndarray
 
 
 def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
@@ -502,13 +501,12 @@ def track_scratch(nt, m, w, nd, n_units, LR, Kinv, l_E, l_Jo) -> TrackScratch:
     l_dc, l_phi, l_R = np.zeros(ncm), np.zeros(ncm), np.zeros(ncm)
     l_Jphi = np.zeros((ncm, N_OBS))
     l_A = np.zeros((ncm, ncm))
-    l_work = np.zeros(18)
     return TrackScratch(
         bm, bc, bm_p, bc_p, rhs, tmp, yp, wp, z1, g, yq, idx, vals, el, direct, n_act, act, U, D, V, v_lo,
         v_hi, used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo,
         ue_hi, near, umode, gu, vp, vf, rc, f, tq, Tz, P, r_t, rd_t, ra_t, vm, vc,
         hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl, l_u1, l_ud1, l_obs0,
-        l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work)
+        l_obs, l_dc, l_phi, l_R, l_Jphi, l_A)
 
 
 # -- the step loop -----------------------------------------------------------------------
@@ -799,7 +797,7 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
      used, union, By, Byp, rb, r0, rd0, ra0, p0, Gc, E, m_lo, m_hi, d_wlo, d_whi, ue_lo, ue_hi,
      near, umode, gu, vp, vf, rc, f, tq, Tz, P,
      r_t, rd_t, ra_t, vm, vc, hu, u1, ud1, ua1, tf, hul, piv, bpiv, p0l, jac_done, l_rl, l_rdl,
-     l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A, l_work) = work
+     l_u1, l_ud1, l_obs0, l_obs, l_dc, l_phi, l_R, l_Jphi, l_A) = work
     reach_max = 0  # (the farthest two inputs on one rail line interact, in elements)
     for li in range(len(reach)):
         reach_max = max(reach_max, reach[li])
@@ -1136,8 +1134,8 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
                     jac_done[e] = 1
                 tol_e = law_tol * l_scale[e]
                 res0, its = solve_unit(nw, l_obs0, l_Jt[e], l_par[e], l_tread[e],
-                                       l_blk[e, :l_nb[e] + 1], LC[e], l_dc, tol_e, np.int64(MAX_NEWTON), l_obs, l_phi, l_Jphi, l_A, l_R,
-                                       l_work)
+                                       l_blk[e, :l_nb[e] + 1], LC[e], l_dc, tol_e,
+                                       np.int64(MAX_NEWTON), l_obs, l_phi, l_Jphi, l_A, l_R)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step
                 if res0 > tol_e:

@@ -232,7 +232,7 @@ class Scratch:
         nc, no = law.N_CORR * max(nw, 1), law.N_OBS * max(nw, 1)
         self.dc, self.obs, self.phi = np.zeros(nc), np.zeros(no), np.zeros(nc)
         self.Jphi = np.zeros((nc, law.N_OBS))
-        self.A, self.R, self.work = np.zeros((nc, nc)), np.zeros(nc), np.zeros(18)
+        self.A, self.R = np.zeros((nc, nc)), np.zeros(nc)
         # the last law_pass: its largest residual and change (relative to the wheel load)
         # and each unit's change of its corrections
         self.res_pass, self.dc_pass, self.changes = 0.0, 0.0, {}
@@ -256,8 +256,7 @@ def solve_law(laws: WheelLaws, obs0, Jo, tread, blocks, c, tol: float, scratch: 
     Newton iterations); the change of the corrections is in ``scratch.dc``."""
     s = scratch
     return law.solve_unit(laws.n_wheels, obs0, Jo, laws.par, tread, blocks, c, s.dc,
-                          tol * laws.scale, MAX_NEWTON, s.obs, s.phi, s.Jphi, s.A, s.R,
-                          s.work)
+                          tol * laws.scale, MAX_NEWTON, s.obs, s.phi, s.Jphi, s.A, s.R)
 
 
 def corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin):

@@ -111,7 +111,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     A, G, Psi, R1, R2, rhs, p0 = work.A, work.G, work.Psi, work.R1, work.R2, work.rhs, work.p0
     changes = work.changes
     obs0, l_dc, l_c, l_obs, l_phi = work.obs0, work.l_dc, work.l_c, work.l_obs, work.l_phi
-    l_Jphi, l_A, l_R, l_work = work.l_Jphi, work.l_A, work.l_R, work.l_work
+    l_Jphi, l_A, l_R = work.l_Jphi, work.l_A, work.l_R
 
     for step in range(start, stop):
         # the step's rows of the history are its working arrays (a step redone after a
@@ -347,7 +347,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                     l_c[a] = LC[lo + a]
                 res0, its = solve_unit(nw, obs0, l_Jo[t], l_par[t], l_tread[t],
                                        l_blk[t, :l_nb[t] + 1], l_c, l_dc, tol_e, np.int64(MAX_NEWTON),
-                                       l_obs, l_phi, l_Jphi, l_A, l_R, l_work)
+                                       l_obs, l_phi, l_Jphi, l_A, l_R)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step, res0
                 res_pass = max(res_pass, res0 / l_scale[e])

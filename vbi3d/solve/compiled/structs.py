@@ -210,7 +210,6 @@ class Scratch(NamedTuple):
     l_Jphi: np.ndarray  # (3 wm, N_OBS)
     l_A: np.ndarray  # (3 wm, 3 wm)
     l_R: np.ndarray  # (3 wm,)
-    l_work: np.ndarray  # (18,)
 
 
 def scratch(bridge: Bridge, inputs: Inputs, tracks: Tracks, points: Points, units: Units,
@@ -238,5 +237,4 @@ def scratch(bridge: Bridge, inputs: Inputs, tracks: Tracks, points: Points, unit
         z(d), z(d), z(d), z(2 * nmax), z(2 * nmax * lanes_n), z(nmax * lanes_n),
         z(units.Sx.shape[2] * lanes_n), z(nmax * lanes_n),
         z((m, m)), z((w, m)), z((w, m)), z((w, m)), z((w, m)), z(m), z(w), z(2),
-        z(now), z(ncw), z(ncw), z(now), z(ncw), z((ncw, N_OBS)), z((ncw, ncw)), z(ncw),
-        z(18))
+        z(now), z(ncw), z(ncw), z(now), z(ncw), z((ncw, N_OBS)), z((ncw, ncw)), z(ncw))
