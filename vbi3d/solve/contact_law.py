@@ -222,17 +222,18 @@ def flange_constants(par) -> None:
 
 
 @_jit
-def _wheel_correction(gz, rz, gy, fx, fy, spin, par, i, tread):
-    """:func:`wheel_law` of wheel ``i`` (row of ``par``) at the observations gap_z, its rate,
-    gap_y, Fx, Fy and the spin moment: the correction (z, y, x) and J's rows z, y, x (each over
-    the observations, in their order), as a tuple (cz, cy, cx, Jz, Jy, Jx).  ``par`` is read
-    by scalar indexing, which counts no reference."""
+def _wheel_correction(gz, rz, gy, fx, fy, spin, p, tread):
+    """:func:`wheel_law` at the observations gap_z, its rate, gap_y, Fx, Fy and the spin
+    moment of a wheel of constants ``p`` (its row of ``par`` as a tuple: a tuple is a value,
+    where an array argument would be reference-counted at every evaluation):
+    the correction (z, y, x) and J's rows z, y, x (each over the observations, in their order),
+    as a tuple (cz, cy, cx, Jz, Jy, Jx)."""
     cz_, cy_, cx_ = 0.0, 0.0, 0.0
     # J's entries (row: correction z, y, x; column: the observation)
     zgz = zrz = zgy = zfy = 0.0
     ygz = yrz = ygy = yfx = yfy = 0.0
     xgz = xrz = xfx = xfy = xsp = 0.0
-    kz, cz, G, mu = par[i, PAR_KZ], par[i, PAR_CZ], par[i, PAR_G], par[i, PAR_MU]
+    kz, cz, G, mu = p[PAR_KZ], p[PAR_CZ], p[PAR_G], p[PAR_MU]
     if tread:
         delta = -gz
         # normal force of the tread and its derivatives by gap_z and its rate
@@ -261,11 +262,11 @@ def _wheel_correction(gz, rz, gy, fx, fy, spin, par, i, tread):
             xrz = dxl * mu * dn_drz
             ygz = dyl * mu * dn_dgz
             yrz = dyl * mu * dn_drz
-        if (normal <= 0.0 or delta <= 0.0) and par[i, PAR_SEPARATES] != 0.0:
+        if (normal <= 0.0 or delta <= 0.0) and p[PAR_SEPARATES] != 0.0:
             # lifted (lifted_by_law's test): the correction takes away every force of its
             # linear contact, normal spring and damper, lateral spring, creep forces and spin
             # moment, so the wheel carries none
-            ky = par[i, PAR_KY]
+            ky = p[PAR_KY]
             zgz = zrz = zgy = zfy = 0.0
             ygz = yrz = ygy = yfx = yfy = 0.0
             xgz = xrz = xfx = xfy = xsp = 0.0
@@ -275,11 +276,11 @@ def _wheel_correction(gz, rz, gy, fx, fy, spin, par, i, tread):
             ygy, yfy = ky, -1.0
             cx_ = -fx - spin
             xfx, xsp = -1.0, -1.0
-    kf = par[i, PAR_KF]
+    kf = p[PAR_KF]
     if kf > 0.0:
-        beta = par[i, PAR_ANGLE]
+        beta = p[PAR_ANGLE]
         (fy_f, fz_f, dy_gy, dy_gz, dz_gy, dz_gz, nf, dnf_dgy, dnf_dgz,
-         s) = _flange_force(gy, gz, par[i, PAR_CLEARANCE], beta, par[i, PAR_COT], kf)
+         s) = _flange_force(gy, gz, p[PAR_CLEARANCE], beta, p[PAR_COT], kf)
         if s != 0.0:
             cy_ += fy_f
             cz_ += fz_f
@@ -319,7 +320,9 @@ def _wheel_correction(gz, rz, gy, fx, fy, spin, par, i, tread):
 @_jit
 def wheel_law(obs, par, tread, c, J):
     out = _wheel_correction(obs[OBS_GAP_Z], obs[OBS_RATE_Z], obs[OBS_GAP_Y], obs[OBS_FX],
-                            obs[OBS_FY], obs[OBS_SPIN], par.reshape((1, par.shape[0])), 0, tread)
+                            obs[OBS_FY], obs[OBS_SPIN],
+                            (par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7],
+                             par[8], par[9]), tread)
     c[CORR_Z], c[CORR_Y], c[CORR_X] = out[0], out[1], out[2]
     for b in range(N_OBS):
         J[CORR_Z, b] = out[3][b]
@@ -407,7 +410,9 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
             o = N_OBS * i
             cz, cy, cx, jz, jy, jx = _wheel_correction(
                 obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], obs[o + OBS_GAP_Y], obs[o + OBS_FX],
-                obs[o + OBS_FY], obs[o + OBS_SPIN], par, i, tread[i])
+                obs[o + OBS_FY], obs[o + OBS_SPIN],
+                (par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5], par[i, 6],
+                 par[i, 7], par[i, 8], par[i, 9]), tread[i])
             phi[r0 + CORR_Z], phi[r0 + CORR_Y], phi[r0 + CORR_X] = cz, cy, cx
             for b in range(N_OBS):
                 Jphi[r0 + CORR_Z, b] = jz[b]
