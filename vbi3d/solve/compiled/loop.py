@@ -175,7 +175,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 t = u_tab[e]
                 nc = N_CORR * l_nw[t]
                 if nc:
-                    _add_correction(l_D[t], l_E[t], LC, l_off[e], nc, u_n[e], u_nr[e],
+                    _add_correction(l_D, l_E, t, LC, l_off[e], nc, u_n[e], u_nr[e],
                                     u_off[e], r_off[e], hu, Ph)
         settled = False
         dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
@@ -339,7 +339,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 nw = l_nw[t]
                 if nw == 0:
                     continue
-                _observe(l_oc[t], l_ou[t], l_ov[t], N_OBS * nw, u_n[e], u_off[e], r_off[e],
+                _observe(l_oc, l_ou, l_ov, t, N_OBS * nw, u_n[e], u_off[e], r_off[e],
                          u1, ud1, r, rd, obs0)
                 lo = l_off[e]
                 tol_e = law_tol * l_scale[e]
@@ -359,12 +359,10 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                         LC[lo + a] += l_dc[a]
                         big = max(big, abs(l_dc[a]))
                     dc_pass = max(dc_pass, big / l_scale[e])
-                    _add_delta(l_D[t], l_E[t], l_dc, nc, u_n[e], u_nr[e], u_off[e], r_off[e],
-                               hu, Ph)
-                    # (the state with the rails held: kept if the changes are accepted, else
-                    # the next pass recomputes u1 and Pc)
-                    _add_delta(l_D[t], l_E[t], l_dc, nc, u_n[e], u_nr[e], u_off[e], r_off[e],
-                               u1, Pc)
+                    # (and into the state with the rails held, u1 and Pc: kept if the changes
+                    # are accepted, else the next pass recomputes them)
+                    _add_delta(l_D, l_E, t, l_dc, nc, u_n[e], u_nr[e], u_off[e], r_off[e],
+                               hu, Ph, u1, Pc)
             if settled:
                 break
             if accept_law_change(res_pass, dc_pass, dc_prev, tol, law_tol):
