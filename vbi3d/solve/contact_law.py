@@ -334,38 +334,44 @@ _NEGLIGIBLE = 1e-10  # multipliers of Newton's matrix (dimensionless) treated as
 
 
 @_jit
-def _solve_in_place(A, b, n, r0=0):
-    """Solve A[r0:r0+n, r0:r0+n] x = b[r0:r0+n] by Gaussian elimination with partial
-    pivoting, overwriting that block of A and leaving x in b (no allocation: a unit's few
-    corrections, in the step loop).  Returns False for a singular matrix (a zero pivot).
+def _solve_in_place(A, b, bounds, nb, scale, merged):
+    """Solve the diagonal blocks of A x = b by Gaussian elimination with partial pivoting,
+    overwriting them and leaving x in b (no allocation: in the step loop).  Block k spans the
+    rows and columns scale * bounds[k] to scale * bounds[k + 1], k < nb; with ``merged`` one
+    block spans scale * bounds[0] to scale * bounds[nb].  One call for all blocks: each call
+    counts a reference to A and b atomically.  Returns False for a singular block (a zero
+    pivot).
 
     Multipliers below :data:`_NEGLIGIBLE` are skipped: Newton's matrix I - J_law J_o of a
     unit couples the wheels of one bogie by 1e-7 and those of different bogies by 1e-12, and
     dropping those changes the Newton step by less than they are (the iteration still stops
     on the exact residual); the elimination then works bogie by bogie."""
-    for k in range(r0, r0 + n):
-        p, big = k, abs(A[k, k])
-        for i in range(k + 1, r0 + n):
-            if abs(A[i, k]) > big:
-                p, big = i, abs(A[i, k])
-        if not big > 0.0:
-            return False
-        if p != k:
-            for j in range(k, r0 + n):
-                A[k, j], A[p, j] = A[p, j], A[k, j]
-            b[k], b[p] = b[p], b[k]
-        inv = 1.0 / A[k, k]
-        for i in range(k + 1, r0 + n):
-            f = A[i, k] * inv
-            if abs(f) > _NEGLIGIBLE:
-                for j in range(k + 1, r0 + n):
-                    A[i, j] -= f * A[k, j]
-                b[i] -= f * b[k]
-    for k in range(r0 + n - 1, r0 - 1, -1):
-        acc = b[k]
-        for j in range(k + 1, r0 + n):
-            acc -= A[k, j] * b[j]
-        b[k] = acc / A[k, k]
+    for g in range(1 if merged else nb):
+        r0 = scale * bounds[0 if merged else g]
+        r1 = scale * bounds[nb if merged else g + 1]
+        for k in range(r0, r1):
+            p, big = k, abs(A[k, k])
+            for i in range(k + 1, r1):
+                if abs(A[i, k]) > big:
+                    p, big = i, abs(A[i, k])
+            if not big > 0.0:
+                return False
+            if p != k:
+                for j in range(k, r1):
+                    A[k, j], A[p, j] = A[p, j], A[k, j]
+                b[k], b[p] = b[p], b[k]
+            inv = 1.0 / A[k, k]
+            for i in range(k + 1, r1):
+                f = A[i, k] * inv
+                if abs(f) > _NEGLIGIBLE:
+                    for j in range(k + 1, r1):
+                        A[i, j] -= f * A[k, j]
+                    b[i] -= f * b[k]
+        for k in range(r1 - 1, r0 - 1, -1):
+            acc = b[k]
+            for j in range(k + 1, r1):
+                acc -= A[k, j] * b[j]
+            b[k] = acc / A[k, k]
     return True
 
 
@@ -443,8 +449,8 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
                             for b in range(b0, b1):
                                 A[row, b] -= j * Jo[ko, b]
                     A[row, row] += 1.0
-            if not _solve_in_place(A, R, b1 - b0, b0):
-                return resid0, max_it  # a singular Newton matrix: not converged
+        if not _solve_in_place(A, R, blocks, nb, N_CORR, whole):
+            return resid0, max_it  # a singular Newton matrix: not converged
         for a in range(nc):
             dc[a] -= R[a]
     return resid0, max_it

@@ -109,6 +109,7 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
     hu, vm, vc, z = work.hu, work.vm, work.vc, work.z
     zbuf, hbuf, xbuf, ubuf = work.zbuf, work.hbuf, work.xbuf, work.ubuf
     A, G, Psi, R1, R2, rhs, p0 = work.A, work.G, work.Psi, work.R1, work.R2, work.rhs, work.p0
+    one_block = work.one_block
     changes = work.changes
     obs0, l_dc, l_c, l_obs, l_phi = work.obs0, work.l_dc, work.l_c, work.l_obs, work.l_phi
     l_Jphi, l_A, l_R = work.l_Jphi, work.l_A, work.l_R
@@ -233,7 +234,8 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                             acc += Psi[i, j] * G[i, k]
                         A[j, k] = -acc
                     A[j, j] += kb[j]
-                _solve_in_place(A, rhs, m, np.int64(0))
+                # (one block: rows [0, 1] scaled by m; ``direct``, True here, as a value)
+                _solve_in_place(A, rhs, one_block, np.int64(1), m, direct)
                 for j in range(m):
                     q1[j] = rhs[j]
                 iters = 1

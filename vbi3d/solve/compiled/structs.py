@@ -201,6 +201,7 @@ class Scratch(NamedTuple):
     R2: np.ndarray  # (w, m)
     rhs: np.ndarray  # (m,)
     p0: np.ndarray  # (w,)
+    one_block: np.ndarray  # (2,) int64 [0, 1]: A as one block of _solve_in_place
     changes: np.ndarray  # (2,) the last contraction ratio and change
     obs0: np.ndarray  # (5 wm,) a unit's observations (the nonlinear contacts)
     l_dc: np.ndarray  # (3 wm,) Newton's correction
@@ -236,5 +237,6 @@ def scratch(bridge: Bridge, inputs: Inputs, tracks: Tracks, points: Points, unit
         z(m), z(m), z(m), z(m), z(m), z(m), z(m), z(w), z(w), z(3 * w), z(sx), z(w),
         z(d), z(d), z(d), z(2 * nmax), z(2 * nmax * lanes_n), z(nmax * lanes_n),
         z(units.Sx.shape[2] * lanes_n), z(nmax * lanes_n),
-        z((m, m)), z((w, m)), z((w, m)), z((w, m)), z((w, m)), z(m), z(w), z(2),
+        z((m, m)), z((w, m)), z((w, m)), z((w, m)), z((w, m)), z(m), z(w),
+        np.array([0, 1], dtype=np.int64), z(2),
         z(now), z(ncw), z(ncw), z(now), z(ncw), z((ncw, N_OBS)), z((ncw, ncw)), z(ncw))
