@@ -277,7 +277,8 @@ def test_solve_unit_finds_the_fixed_point_of_the_law():
     dc, obs, phi = np.zeros(nc), np.zeros(no), np.zeros(nc)
     blocks = law.wheel_blocks(Jo, nw)
     assert blocks.tolist() == [0, 1, 2]  # (coupled by 1e-10: each wheel its own group)
-    resid0, its = law.solve_unit(nw, obs0, Jo, par, tread, blocks, c0, dc, 1e-6, 30, obs,
+    resid0, its = law.solve_unit(nw, 0, obs0, Jo[None], par[None], tread[None], blocks[None],
+                                 len(blocks) - 1, c0, dc, 1e-6, 30, obs,
                                  phi, np.zeros((nc, law.N_OBS)), np.zeros((nc, nc)),
                                  np.zeros(nc))
     assert resid0 > 1e3 and 1 <= its <= 8
@@ -309,8 +310,9 @@ def test_solve_unit_with_strongly_coupled_wheels_takes_the_whole_matrix(grouped)
     dc = np.zeros(nc)
     blocks = law.wheel_blocks(Jo, nw) if grouped else np.arange(nw + 1)
     assert blocks.tolist() == ([0, 2] if grouped else [0, 1, 2])
-    _, its = law.solve_unit(nw, obs0, Jo, par, np.ones(nw, dtype=np.bool_), blocks,
-                            np.zeros(nc), dc, 1e-6, 30, np.zeros(no), np.zeros(nc),
+    _, its = law.solve_unit(nw, 0, obs0, Jo[None], par[None], np.ones((1, nw), dtype=np.bool_),
+                            blocks[None], len(blocks) - 1, np.zeros(nc), dc, 1e-6, 30,
+                            np.zeros(no), np.zeros(nc),
                             np.zeros((nc, law.N_OBS)), np.zeros((nc, nc)),
                             np.zeros(nc))
     assert 1 <= its < 30
@@ -622,8 +624,9 @@ def test_solve_unit_reports_a_singular_newton_matrix_as_not_converged():
     Jo[law.OBS_GAP_Z, law.CORR_Z] = 1.0 / J[law.CORR_Z, law.OBS_GAP_Z]
     obs0 = _rows([-delta])
     dc = np.zeros(law.N_CORR)
-    _, its = law.solve_unit(1, obs0, Jo, par, np.ones(1, dtype=np.bool_), np.arange(2),
-                            np.zeros(3), dc, 1e-6, 30, np.zeros(law.N_OBS), np.zeros(3),
+    _, its = law.solve_unit(1, 0, obs0, Jo[None], par[None], np.ones((1, 1), dtype=np.bool_),
+                            np.arange(2)[None], 1, np.zeros(3), dc, 1e-6, 30,
+                            np.zeros(law.N_OBS), np.zeros(3),
                             np.zeros((3, law.N_OBS)), np.zeros((3, 3)), np.zeros(3))
     assert its == 30 and np.all(np.isfinite(dc))
 

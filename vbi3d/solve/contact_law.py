@@ -37,7 +37,7 @@ Signatures
     ``tread`` True while its tread contact is closed.  Writes ``c`` (:data:`N_CORR`, the
     correction forces on the wheel along its vertical, lateral and longitudinal contact rows)
     and ``J`` (N_CORR x N_OBS, dc/dobs).
-``solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R)``
+``solve_unit(nw, t, obs0, Jo, par, tread, blocks, nb, c, dc, tol, max_it, obs, phi, Jphi, A, R)``
     Newton's method on the corrections of one vehicle unit (``nw`` wheels) with its rails held
     (see its docstring): returns (residual at the start [N], iterations).
 ``wheel_blocks(Jo, nw) -> blocks``
@@ -376,13 +376,16 @@ def _solve_in_place(A, b, bounds, nb, scale, merged):
 
 
 @_jit
-def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, Jphi, A, R):
+def solve_unit(nw, t, obs0, Jo, par, tread, blocks, nb, c, dc, tol, max_it, obs, phi, Jphi,
+               A, R):
     """Newton's method on the corrections of one vehicle unit with its rails held: the
     corrections ``c + dc`` that equal the law of the observations they produce,
-    ``obs = obs0 + Jo dc`` (``obs0``: the observations at ``c``; ``Jo``: their response to the
-    corrections through the unit's condensed step).  ``nw`` wheels; ``par`` (nw, N_PAR);
-    ``tread`` (nw,) its treads' contact; ``blocks``: the wheels' groups (wheel indices
-    blocks[k]:blocks[k + 1], from 0 to nw; :func:`wheel_blocks`); ``tol`` [N] on the residual.
+    ``obs = obs0 + Jo[t] dc`` (``obs0``: the observations at ``c``; ``Jo[t]``: their response
+    to the corrections through the unit's condensed step).  ``nw`` wheels; the unit's tables
+    are row ``t`` of ``Jo``, ``par`` (., nw, N_PAR), ``tread`` (., nw) its treads' contact and
+    ``blocks``: the wheels' ``nb`` groups (wheel indices blocks[t, k]:blocks[t, k + 1], from 0
+    to nw; :func:`wheel_blocks`), whole with the row rather than as views, which numba would
+    count at each call.  ``tol`` [N] on the residual.
     Writes dc, returns the residual max|c - law(obs0)| at the start [N] and the Newton
     iterations done (``max_it``: not converged).  obs, phi, Jphi (N_CORR nw, N_OBS), A, R:
     scratch.
@@ -402,13 +405,12 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
     resid0 = 0.0
     whole = False
     previous = 0.0
-    nb = blocks.shape[0] - 1
     for it in range(max_it):
         for k in range(no):
             acc = obs0[k]
             if it > 0:
                 for b in range(nc):
-                    acc += Jo[k, b] * dc[b]
+                    acc += Jo[t, k, b] * dc[b]
             obs[k] = acc
         res = 0.0
         for i in range(nw):
@@ -417,8 +419,9 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
             cz, cy, cx, jz, jy, jx = _wheel_correction(
                 obs[o + OBS_GAP_Z], obs[o + OBS_RATE_Z], obs[o + OBS_GAP_Y], obs[o + OBS_FX],
                 obs[o + OBS_FY], obs[o + OBS_SPIN],
-                (par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5], par[i, 6],
-                 par[i, 7], par[i, 8], par[i, 9]), tread[i])
+                (par[t, i, 0], par[t, i, 1], par[t, i, 2], par[t, i, 3], par[t, i, 4],
+                 par[t, i, 5], par[t, i, 6], par[t, i, 7], par[t, i, 8], par[t, i, 9]),
+                tread[t, i])
             phi[r0 + CORR_Z], phi[r0 + CORR_Y], phi[r0 + CORR_X] = cz, cy, cx
             for b in range(N_OBS):
                 Jphi[r0 + CORR_Z, b] = jz[b]
@@ -435,7 +438,7 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
             whole = True  # the wheels couple more than the blocks allow: the whole matrix
         previous = res
         for k in range(1 if whole else nb):
-            w0, w1 = (0, nw) if whole else (blocks[k], blocks[k + 1])
+            w0, w1 = (0, nw) if whole else (blocks[t, k], blocks[t, k + 1])
             b0, b1 = N_CORR * w0, N_CORR * w1
             # d R / d dc = I - Jphi Jo over the group's columns (most of Jphi is zero)
             for i in range(w0, w1):
@@ -447,9 +450,9 @@ def solve_unit(nw, obs0, Jo, par, tread, blocks, c, dc, tol, max_it, obs, phi, J
                         if j != 0.0:
                             ko = N_OBS * i + o
                             for b in range(b0, b1):
-                                A[row, b] -= j * Jo[ko, b]
+                                A[row, b] -= j * Jo[t, ko, b]
                     A[row, row] += 1.0
-        if not _solve_in_place(A, R, blocks, nb, N_CORR, whole):
+        if not _solve_in_place(A, R, blocks[t], nb, N_CORR, whole):
             return resid0, max_it  # a singular Newton matrix: not converged
         for a in range(nc):
             dc[a] -= R[a]

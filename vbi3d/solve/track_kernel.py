@@ -1133,9 +1133,9 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
                                   V, Gc, l_E, l_Jo, l_K, l_Jt)
                     jac_done[e] = 1
                 tol_e = law_tol * l_scale[e]
-                res0, its = solve_unit(nw, l_obs0, l_Jt[e], l_par[e], l_tread[e],
-                                       l_blk[e, :l_nb[e] + 1], LC[e], l_dc, tol_e,
-                                       np.int64(MAX_NEWTON), l_obs, l_phi, l_Jphi, l_A, l_R)
+                res0, its = solve_unit(nw, e, l_obs0, l_Jt, l_par, l_tread, l_blk, l_nb[e],
+                                       LC[e], l_dc, tol_e, np.int64(MAX_NEWTON), l_obs, l_phi,
+                                       l_Jphi, l_A, l_R)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step
                 if res0 > tol_e:

@@ -255,8 +255,9 @@ def solve_law(laws: WheelLaws, obs0, Jo, tread, blocks, c, tol: float, scratch: 
     """:func:`vbi3d.solve.contact_law.solve_unit` for a unit: (residual at the start [N],
     Newton iterations); the change of the corrections is in ``scratch.dc``."""
     s = scratch
-    return law.solve_unit(laws.n_wheels, obs0, Jo, laws.par, tread, blocks, c, s.dc,
-                          tol * laws.scale, MAX_NEWTON, s.obs, s.phi, s.Jphi, s.A, s.R)
+    return law.solve_unit(laws.n_wheels, 0, obs0, Jo[None], laws.par[None], tread[None],
+                          blocks[None], len(blocks) - 1, c, s.dc, tol * laws.scale, MAX_NEWTON,
+                          s.obs, s.phi, s.Jphi, s.A, s.R)
 
 
 def corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin):

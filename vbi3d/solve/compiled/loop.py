@@ -347,9 +347,9 @@ def _kernel(start, stop, scheme, bridge, inputs, tracks, points, units, row_tabl
                 tol_e = law_tol * l_scale[e]
                 for a in range(N_CORR * nw):
                     l_c[a] = LC[lo + a]
-                res0, its = solve_unit(nw, obs0, l_Jo[t], l_par[t], l_tread[t],
-                                       l_blk[t, :l_nb[t] + 1], l_c, l_dc, tol_e, np.int64(MAX_NEWTON),
-                                       l_obs, l_phi, l_Jphi, l_A, l_R)
+                res0, its = solve_unit(nw, t, obs0, l_Jo, l_par, l_tread, l_blk, l_nb[t], l_c,
+                                       l_dc, tol_e, np.int64(MAX_NEWTON), l_obs, l_phi, l_Jphi,
+                                       l_A, l_R)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step, res0
                 res_pass = max(res_pass, res0 / l_scale[e])
