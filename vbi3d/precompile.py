@@ -54,8 +54,8 @@ def compile_loops(*, track: bool = True, point: bool = True) -> dict[str, float]
         raise RuntimeError("numba is not installed: vbi3d runs its NumPy loop, nothing to "
                            "compile")
     done = {}
-    for name, structure in (("point", False), ("track", True)):
-        if (structure and not track) or (not structure and not point):
+    for name, structure, wanted in (("point", False, point), ("track", True, track)):
+        if not wanted:
             continue
         t0 = time.perf_counter()
         result = vbi3d.run(_case(structure))

@@ -23,11 +23,11 @@ def _compile(args) -> int:
     from vbi3d.precompile import compile_loops
     from vbi3d.solve import kernel
 
-    if not kernel.AVAILABLE:
-        print("vbi3d: numba is not installed: runs take the NumPy loop, nothing to compile",
-              file=sys.stderr)
+    try:
+        done = compile_loops()
+    except RuntimeError as e:  # no numba, or a compile case that failed
+        print(f"vbi3d: {e}", file=sys.stderr)
         return 1
-    done = compile_loops()
     for name, seconds in done.items():
         print(f"{name} loop: ready in {seconds:.1f} s (cached in "
               f"{kernel.cache_dir(name == 'track')})")

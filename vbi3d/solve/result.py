@@ -339,16 +339,17 @@ def _write_chunks(chunks: list) -> None:
     chunk write, the filters' output byte for byte: any HDF5 reader decodes it)."""
     from concurrent.futures import ThreadPoolExecutor
 
+    def write(compressed):
+        for (ds, offset, _), raw in zip(chunks, compressed, strict=True):
+            ds.id.write_direct_chunk(offset, raw)
+
     workers = COMPRESS_THREADS or min(4, os.cpu_count() or 1)
     blocks = (block for _, _, block in chunks)
     if workers > 1 and len(chunks) > 1:
         with ThreadPoolExecutor(workers) as pool:  # (each written as it comes, in order)
-            for (ds, offset, _), raw in zip(chunks, pool.map(_filtered, blocks, chunksize=16),
-                                            strict=True):
-                ds.id.write_direct_chunk(offset, raw)
+            write(pool.map(_filtered, blocks, chunksize=16))
     else:
-        for (ds, offset, _), raw in zip(chunks, map(_filtered, blocks), strict=True):
-            ds.id.write_direct_chunk(offset, raw)
+        write(map(_filtered, blocks))
 
 
 def load(path: str | Path) -> Result:
