@@ -48,7 +48,15 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from vbi3d.solve.contact_law import N_CORR, N_OBS, N_PAR, contact_force, lifted_by_law, solve_unit
+from vbi3d.solve.contact_law import (
+    N_CORR,
+    N_OBS,
+    N_PAR,
+    accept_law_change,
+    contact_force,
+    lifted_by_law,
+    solve_unit,
+)
 from vbi3d.solve.kernel import _njit, numba
 from vbi3d.solve.track_law import track_law
 from vbi3d.solve.wheels import MAX_LAW_PASSES, MAX_NEWTON, law_tolerance, separated, wheel_laws
@@ -774,6 +782,31 @@ def _law_jacobian(e, w, nr, no, nc, u_in, D, U, n_act, act, V, Gc, l_E, l_Jo, l_
 
 
 @_njit
+def _corrected_loads(n_units, nd, w, l_nw, u_dof, u_nf, u_nr, u_in, l_D, l_E, LC, hul, p0l,
+                     hu, p0):
+    """hu = hul + D c, p0 = p0l + E c: the vehicles' histories and the rail forces of the
+    linear step with the nonlinear contacts' corrections c = LC as loads."""
+    for k in range(nd):
+        hu[k] = hul[k]
+    for i in range(w):
+        p0[i] = p0l[i]
+    for e in range(n_units):
+        nc = N_CORR * l_nw[e]
+        if nc:
+            o = u_dof[e]
+            for a in range(u_nf[e]):
+                s = 0.0
+                for b in range(nc):
+                    s += l_D[e, a, b] * LC[e, b]
+                hu[o + a] += s
+            for a in range(u_nr[e]):
+                s = 0.0
+                for b in range(nc):
+                    s += l_E[e, a, b] * LC[e, b]
+                p0[u_in[e, a]] += s
+
+
+@_njit
 def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
             LR, inv_d, perm, iperm, blocks, Zb, aq_ptr, aq_idx, aq_pidx, aq_val, Sinv, W,
             in_line, in_track, in_sign, in_cls, in_vx, reach, l_off, l_nn, l_x0, l_le, l_shear,
@@ -781,7 +814,7 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
             x_all, r_irr, rd_irr, ra_irr,
             u_nf, u_nr, u_dof, u_in, Kinv, Mff, Cff, Mrf, Crf, Bm, Sx, Hx, g_f, g_r, u_const,
             k_unit, k_in, k_one, k_k, k_c, k_G, k_wf, k_wr, k_open, want_open,
-            banded_below, has_law, law_tol, l_nw, l_D, l_E, l_Jo, l_K, l_oc, l_ou, l_ov, l_par, l_tread,
+            banded_below, has_law, tol, law_tol, l_nw, l_D, l_E, l_Jo, l_K, l_oc, l_ou, l_ov, l_par, l_tread,
             l_blk, l_nb, l_scale,
             LC, l_Jt,
             z, zd, za, u, ud, ua,
@@ -1065,27 +1098,12 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
                 jac_done[e] = 0
         settled = False
         passes = 0
+        dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
         for _pass in range(MAX_LAW_PASSES):  # (one pass without nonlinear contacts)
             passes += 1
             if has_law:  # the corrections of the nonlinear contacts: loads of the linear step
-                for k in range(nd):
-                    hu[k] = hul[k]
-                for i in range(w):
-                    p0[i] = p0l[i]
-                for e in range(n_units):
-                    nc = N_CORR * l_nw[e]
-                    if nc:
-                        o = u_dof[e]
-                        for a in range(u_nf[e]):
-                            s = 0.0
-                            for b in range(nc):
-                                s += l_D[e, a, b] * LC[e, b]
-                            hu[o + a] += s
-                        for a in range(u_nr[e]):
-                            s = 0.0
-                            for b in range(nc):
-                                s += l_E[e, a, b] * LC[e, b]
-                            p0[u_in[e, a]] += s
+                _corrected_loads(n_units, nd, w, l_nw, u_dof, u_nf, u_nr, u_in, l_D, l_E, LC,
+                                 hul, p0l, hu, p0)
             _modal_product(V, v_lo, v_hi, union, nu, p0, vp)  # B y + D p0, then
             for d in range(3):                                # rc = Gc (B y + D p0)
                 for i in range(w):
@@ -1120,6 +1138,7 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
             # Newton's corrections with its rails free (track_law); the step is solved again
             # until every residual is within the tolerance
             settled = True
+            res_pass, dc_pass = 0.0, 0.0
             _modal_product(V, v_lo, v_hi, union, nu, f, vf)
             for e in range(n_units):
                 nw = l_nw[e]
@@ -1138,12 +1157,27 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
                                        l_Jphi, l_A, l_R)
                 if its >= MAX_NEWTON:
                     return LAW_FAILED, step
+                res_pass = max(res_pass, res0 / l_scale[e])
                 if res0 > tol_e:
                     settled = False
+                    big = 0.0
                     for a in range(N_CORR * nw):
                         LC[e, a] += l_dc[a]
+                        big = max(big, abs(l_dc[a]))
+                    dc_pass = max(dc_pass, big / l_scale[e])
             if settled:
                 break
+            if accept_law_change(res_pass, dc_pass, dc_prev, tol, law_tol):
+                # the changes kept with the rails held: their loads on the vehicles and the
+                # rail forces, f = p0 + rc with rc as solved (the track and the deck answer
+                # them in the final solve below)
+                _corrected_loads(n_units, nd, w, l_nw, u_dof, u_nf, u_nr, u_in, l_D, l_E, LC,
+                                 hul, p0l, hu, p0)
+                for i in range(w):
+                    f[i] = p0[i] + rc[i]
+                settled = True
+                break
+            dc_prev = dc_pass
         if not settled:
             return LAW_FAILED, step
         # -- the new state: modes, then the track by the second banded solve
@@ -1446,7 +1480,7 @@ def _law_arrays(system, nfm: int, nrm: int) -> dict:
     K, nc, no = len(units), N_CORR * nwm, N_OBS * nwm
     ow = max([lw.obs_width for lw in laws if lw is not None] + [1])
     out = {"has_law": any(lw is not None for lw in laws),
-           "law_tol": law_tolerance(system.analysis),
+           "tol": float(system.analysis.tolerance), "law_tol": law_tolerance(system.analysis),
            "l_nw": np.zeros(K, dtype=np.int64), "l_D": np.zeros((K, nfm, nc)),
            "l_E": np.zeros((K, nrm, nc)), "l_Jo": np.zeros((K, no, nc)),
            "l_K": np.zeros((K, no, 3 * nrm)), "l_oc": np.zeros((K, no, ow), dtype=np.int64),
@@ -1557,7 +1591,7 @@ def run_track_compiled(system, h, z, progress=None, chunk: int = 500):
             arr["g_r"], arr["u_const"],
             arr["k_unit"], arr["k_in"], arr["k_one"], arr["k_k"], arr["k_c"], arr["k_G"],
             arr["k_wf"], arr["k_wr"], arr["k_open"], want,
-            BANDED_BELOW, arr["has_law"], arr["law_tol"], arr["l_nw"], arr["l_D"], arr["l_E"], arr["l_Jo"],
+            BANDED_BELOW, arr["has_law"], arr["tol"], arr["law_tol"], arr["l_nw"], arr["l_D"], arr["l_E"], arr["l_Jo"],
             arr["l_K"], arr["l_oc"], arr["l_ou"], arr["l_ov"], arr["l_par"], arr["l_tread"],
             arr["l_blk"], arr["l_nb"], arr["l_scale"],
             arr["LC"], arr["l_Jt"],

@@ -32,7 +32,9 @@ on point contacts, as correction loads c of the linear step (u += D c, p0 += E c
 I - G Z factorised once per step, give the rows under the inputs B z = B y + D P and so the
 wheels' observations; Newton's method on each unit's corrections, with the unit's rails free
 within the step (:mod:`vbi3d.solve.track_law`), and the step is solved again with the new
-corrections until every unit's law residual is within its tolerance (``iterations``: the
+corrections until every unit's law residual is within its tolerance, or the track's and the
+deck's answer to the last changes would be (:func:`~vbi3d.solve.contact_law.accept_law_change`,
+as on point contacts: the changes are then kept with the rails held; ``iterations``: the
 solves, law passes, of each step).  The final state is then the full solve with A.
 """
 
@@ -42,6 +44,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
+from vbi3d.solve.contact_law import accept_law_change
 from vbi3d.solve.contact_set import law_failed, record_contacts, update_contacts
 from vbi3d.solve.system import unit_history
 from vbi3d.solve.track_law import track_jacobian, track_law
@@ -224,6 +227,7 @@ def _integrate(system, h, progress):
                 i = system.units[k].inputs
                 rows3 = np.concatenate([i, w + i, 2 * w + i])
                 jac[k] = track_jacobian(Jo, K, Ek, D[np.ix_(rows3, i)], Gc[np.ix_(i, rows3)])
+            dc_prev = 0.0  # the last pass's largest change of a correction / wheel load
             for _pass in range(MAX_LAW_PASSES):
                 hu, p0 = corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin)
                 P = p0 + scipy.linalg.lu_solve(woodbury, Gc @ (By_h + D @ p0))
@@ -238,6 +242,16 @@ def _integrate(system, h, progress):
                     return law_failed(h, system, step)
                 if settled:
                     break
+                if accept_law_change(scratch.res_pass, scratch.dc_pass, dc_prev, a.tolerance,
+                                     law_tol):
+                    # the changes kept with the rails held: the vehicles' loads and the rail
+                    # forces move by D dc and E dc; the track and the deck answer them in
+                    # the final solve
+                    p_old = p0
+                    hu, p0 = corrected_loads(system, law_units, laws, corr, hu_lin, p0_lin)
+                    P = P + (p0 - p_old)
+                    break
+                dc_prev = scratch.dc_pass
             else:
                 return law_failed(h, system, step)
             passes = _pass + 1
