@@ -21,6 +21,11 @@ the embankment onto the deck).  Independent answers:
 * a lifted wheel carries no force: over a 10 mm dip the wheels lift and land; while lifted,
   vertical and lateral forces are exactly zero (the flanges stay far from the rail: the
   lateral play stays below the flangeway clearance), and no wheel load is ever tensile;
+* the passes' end: three cars over a 40 m deck (two on it at once, 0.4 s) couple through the
+  deck, and a step's passes stop where the deck's and the track's answer to the last changes
+  would be within the tolerances (``accept_law_change``); the forces then stay within the
+  tolerance asked of the coupling (1e-8 of the wheel load; measured 2e-10) of those solved
+  to 1e-12, whose passes go on until every residual is within it;
 * creep saturation (Shen, Hedrick & Elkins 1983): with the rails swayed by a 10 mm kinematic
   hunting over 4 m, the lateral force of a wheel within its flangeway clearance stays below
   mu Q plus the gravitational stiffness's share k_g |y| (k_g = Q0 lambda / b0, a linear spring
@@ -38,6 +43,7 @@ from dips import CosineDip as Dip
 from vbi3d.scenario import Scenario
 from vbi3d.solve.engine import integrate
 from vbi3d.solve.system import build_system
+from vbi3d.vehicle.train import Train
 
 BOX = {"E_Pa": 3.5e10, "G_Pa": 1.5e10, "A_m2": 8.0, "Iy_m4": 2.0, "Iz_m4": 30.0, "J_m4": 3.0,
        "mass_kg_per_m": 1.5e4, "polar_mass_kgm2_per_m": 1e5}
@@ -52,19 +58,26 @@ BASE = {
 N_STEPS = 400
 
 
-def _run(irregularity=None, dip=None, **train):
+def _run(irregularity=None, dip=None, cars=1, analysis=None, span_m=16.0, steps=N_STEPS,
+         **train):
     data = copy.deepcopy(BASE)
     if irregularity:
         data["irregularity"] = irregularity
+    data["analysis"].update(analysis or {})
+    data["bridge"]["beam"]["spans_m"] = [span_m]
     data["train"][0].update(train)
     sc = Scenario.from_dict(data)
     if dip is not None:
         sc = dataclasses.replace(sc, tracks=(dataclasses.replace(sc.tracks[0],
                                                                  irregularity=Dip(*dip)),))
+    if cars > 1:
+        run = sc.runs[0]
+        train = Train("t", run.train.units * cars)
+        sc = dataclasses.replace(sc, runs=(dataclasses.replace(run, train=train),))
     system = build_system(sc.bridge, list(sc.tracks), list(sc.runs), sc.analysis)
     assert system.structure is not None
-    system.time, system.x = system.time[:N_STEPS], system.x[:N_STEPS]
-    system.irr = tuple(a[:N_STEPS] for a in system.irr)
+    system.time, system.x = system.time[:steps], system.x[:steps]
+    system.irr = tuple(a[:steps] for a in system.irr)
     h = integrate(system)
     assert h.status == "finished", h.message
     return system, h
@@ -155,3 +168,16 @@ def test_creep_saturates_at_mu_q_and_the_flange_takes_more():
     assert h.iterations[1:].max() <= 2
     assert max(ratios) > 0.99  # saturated
     assert max(beyond) > 1.5  # the flanges bear
+
+
+def test_passes_end_within_the_tolerance_with_coupled_units():
+    rough = {"kind": "fra-psd", "fra_class": 5, "seed": 2}
+    case = dict(cars=3, span_m=40.0, steps=1000)
+    system, h = _run(rough, analysis={"dt_s": 4e-4}, **case)
+    _, tight = _run(rough, analysis={"dt_s": 4e-4, "tolerance": 1e-12}, **case)
+    q0 = max(-system.units[0].model.static_rail_forces().min(), 1.0)
+    assert system.analysis.tolerance == 1e-8
+    assert h.iterations[1:].max() >= 3  # (units that couple: a pass beyond the second)
+    assert (h.iterations[1:] < tight.iterations[1:]).any()
+    np.testing.assert_allclose(h.P, tight.P, rtol=0, atol=1e-8 * q0)
+    np.testing.assert_allclose(h.u, tight.u, rtol=0, atol=1e-8 * np.abs(tight.u).max())
