@@ -1136,7 +1136,8 @@ def _kernel(start, stop, c, nt, m, mc_band, mc_ptr, mc_idx, mc_m, mc_c,
                 break
             # the nonlinear contacts: the residual of each unit's law at this state, and
             # Newton's corrections with its rails free (track_law); the step is solved again
-            # until every residual is within the tolerance
+            # until every residual is within the tolerance, or the track's and the deck's
+            # answer to the last changes would be (accept_law_change)
             settled = True
             res_pass, dc_pass = 0.0, 0.0
             _modal_product(V, v_lo, v_hi, union, nu, f, vf)
